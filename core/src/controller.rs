@@ -1,0 +1,551 @@
+//! The controller: configuration, phases (exciting → running, refused) and
+//! the per-sample entry points that firmware calls.
+
+use crate::{
+    Acceptance, Certificate, ConfigError, Excitation, ExcitationSource, Gains, Identification,
+    Limits, Model, Real, Reconstruction, Reference, Refusal, SafeAction, SampleFault, Window,
+};
+
+/// Everything the controller is built from. Validated as a whole by
+/// [`Controller::new`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Config<F, const RHO: usize> {
+    /// Sample period `T` in seconds (> 0).
+    pub sample_period: F,
+    /// Gains K of v = K·(ξ̂ − ξ_ref) + y_ref^(ρ).
+    pub gains: Gains<F, RHO>,
+    /// The reference (zero: regulation to the origin).
+    pub reference: Reference<F, RHO>,
+    /// Actuator limits, rate limit and initial input.
+    pub limits: Limits<F>,
+    /// Plausibility bounds on y: a sample outside `[y_min, y_max]` is
+    /// rejected. Infinite by default (only NaN/±∞ are rejected).
+    pub y_min: F,
+    /// Upper plausibility bound on y.
+    pub y_max: F,
+    /// The output when no control can be computed.
+    pub safe: SafeAction<F>,
+    /// The persistently exciting input of the identification window.
+    pub excitation: Excitation<F>,
+    /// Seed of the excitation (reproducible).
+    pub seed: u64,
+    /// When β̂ is accepted.
+    pub acceptance: Acceptance<F>,
+}
+
+impl<F: Real, const RHO: usize> Config<F, RHO> {
+    /// The paper's defaults for sample period `t` and gains `k`: unit
+    /// Gaussian excitation (clipped at ±4σ), no actuator limits, hold as the
+    /// safe action, seed 1, β_min = 1e-6, no declared sign.
+    pub fn new(t: F, k: [F; RHO]) -> Self {
+        let n2 = (2 * (RHO + 1)) as f64;
+        Self {
+            sample_period: t,
+            gains: Gains(k),
+            reference: Reference::default(),
+            limits: Limits::default(),
+            y_min: F::neg_infinity(),
+            y_max: F::infinity(),
+            safe: SafeAction::Hold,
+            excitation: Excitation::paper(),
+            seed: 1,
+            acceptance: Acceptance {
+                rank_tolerance: F::from_f64(200.0 * n2) * F::epsilon(),
+                max_error_bound: F::from_f64(0.05),
+                y_resolution: F::zero(),
+                beta_min: F::from_f64(1e-6),
+                beta_sign: None,
+                max_excitation_samples: 1000,
+            },
+        }
+    }
+
+    /// Checks every field against each other; the error names the first
+    /// offending group. `l` is the number of regression columns.
+    pub fn validate(&self, l: usize) -> Result<(), ConfigError> {
+        let t = self.sample_period;
+        if !(t.is_finite() && t > F::zero()) {
+            return Err(ConfigError::SamplePeriod);
+        }
+        self.gains.validate()?;
+        self.reference.validate()?;
+        self.limits.validate()?;
+        if self.y_min.is_nan() || self.y_max.is_nan() || self.y_min >= self.y_max {
+            return Err(ConfigError::OutputBounds);
+        }
+        if let SafeAction::Fixed(u) = self.safe {
+            if !(u.is_finite() && u >= self.limits.u_min && u <= self.limits.u_max) {
+                return Err(ConfigError::SafeOutput);
+            }
+        }
+        self.excitation
+            .validate(self.limits.u_min, self.limits.u_max)?;
+        let a = &self.acceptance;
+        if !(a.beta_min.is_finite() && a.beta_min > F::zero()) {
+            return Err(ConfigError::BetaMin);
+        }
+        let pos = |x: F| x.is_finite() && x > F::zero();
+        let res_ok = a.y_resolution.is_finite() && a.y_resolution >= F::zero();
+        let min_samples = (l + RHO + 1) as u64;
+        if !(pos(a.rank_tolerance)
+            && a.rank_tolerance < F::one()
+            && pos(a.max_error_bound)
+            && res_ok
+            && u64::from(a.max_excitation_samples) >= min_samples)
+        {
+            return Err(ConfigError::Acceptance);
+        }
+        Ok(())
+    }
+}
+
+/// The controller's phase.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Applying the persistently exciting input and identifying β̂.
+    Exciting,
+    /// Closed loop: u = β̂⁻¹(−α̂ + v).
+    Running,
+    /// Closed loop suspended after rejected samples: the safe action is
+    /// applied until the window holds `m` consecutive valid outputs again.
+    Recovering,
+    /// Identification refused: the safe action is applied until
+    /// [`Controller::restart_excitation`].
+    Refused(Refusal),
+}
+
+/// The reconstructed extended state at one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate<F, const RHO: usize> {
+    /// ξ̂(k) = (ξ̂₁ … ξ̂_ρ): y and its first ρ−1 derivatives.
+    pub xi: [F; RHO],
+    /// α̂(k) = ξ̂_{ρ+1}(k): the lumped nonlinearity (includes (β − β̂)u).
+    pub alpha: F,
+}
+
+/// What one sample produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output<F, const RHO: usize> {
+    /// The applied input u(k): always finite and inside the limits.
+    pub u: F,
+    /// The phase after this sample.
+    pub phase: Phase,
+    /// ξ̂(k), α̂(k) when the closed loop ran on this sample.
+    pub estimate: Option<Estimate<F, RHO>>,
+    /// Why this sample was rejected or fell back to the safe action.
+    pub fault: Option<SampleFault>,
+}
+
+/// Counters of what the controller did with bad input (saturating).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Diagnostics {
+    /// Samples rejected as NaN/±∞ or implausible.
+    pub rejected: u32,
+    /// Samples reported missed by the caller.
+    pub missed: u32,
+    /// Non-finite intermediates (each gave the safe output).
+    pub anomalies: u32,
+    /// Latched when an anomaly occurred; cleared only by
+    /// [`Controller::clear_anomaly`] or [`Controller::reset`].
+    pub anomaly_latched: bool,
+    /// Samples whose u was clipped by the limits or the rate limit.
+    pub saturated: u32,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum State<F, const N: usize, const M: usize> {
+    Exciting {
+        ident: Identification<F, N>,
+        samples: u32,
+        next_u: F,
+    },
+    Running(Reconstruction<F, N, M>),
+    Refused(Refusal),
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Pending<F> {
+    y: Option<F>,
+    u: F,
+    fault: Option<SampleFault>,
+}
+
+/// The data-driven feedback-linearizing controller.
+///
+/// Const parameters: `RHO` = relative degree ρ, `N` = ρ + 1 (the extended
+/// state dimension; a compile error if different), `M` = reconstruction
+/// window m ≥ ρ + 1, `L` = identification columns l ≥ 2ρ + 2. The paper's
+/// configuration is `Controller<f64, 2, 3, 3, 8>`.
+///
+/// Timeline: samples 0 … e−1 apply the excitation, where e = l + ρ + 1 when
+/// no sample is rejected (l regression rows need l + ρ + 1 outputs); the
+/// identification completes in the update of sample e−1 and the first
+/// closed-loop input is u(e), reconstructed from the inputs actually applied
+/// (bumpless).
+#[derive(Clone, Copy, Debug)]
+pub struct Controller<F, const RHO: usize, const N: usize, const M: usize, const L: usize> {
+    config: Config<F, RHO>,
+    model: Model<F, RHO, N, M>,
+    window: Window<F, M>,
+    source: ExcitationSource<F>,
+    state: State<F, N, M>,
+    certificate: Option<Certificate<F>>,
+    pending: Option<Pending<F>>,
+    /// Last applied u.
+    u_last: F,
+    /// rate·T, or +∞.
+    rate_step: F,
+    diagnostics: Diagnostics,
+}
+
+impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
+    Controller<F, RHO, N, M, L>
+{
+    const SHAPE: () = {
+        assert!(
+            L >= 2 * N,
+            "the identification needs l >= 2 rho + 2 columns"
+        );
+        assert!(L <= 60000, "l is limited to 60000");
+        assert!(M <= 1024, "m is limited to 1024");
+    };
+
+    /// Validates `config` and builds the controller: the model matrices
+    /// (depending on T, ρ, m only) are computed here, once.
+    ///
+    /// Errors: the first invalid group of settings as a [`ConfigError`].
+    /// Never panics.
+    pub fn new(config: Config<F, RHO>) -> Result<Self, ConfigError> {
+        #[allow(clippy::let_unit_value)]
+        let () = Self::SHAPE;
+        config.validate(L)?;
+        let model = Model::new(config.sample_period)?;
+        let rate_step = match config.limits.rate {
+            Some(r) => r * config.sample_period,
+            None => F::infinity(),
+        };
+        let mut source = ExcitationSource::new(config.excitation, config.seed);
+        let next_u = source.next_sample();
+        Ok(Self {
+            config,
+            model,
+            window: Window::new(config.limits.u_initial),
+            source,
+            state: State::Exciting {
+                ident: Identification::new(),
+                samples: 0,
+                next_u,
+            },
+            certificate: None,
+            pending: None,
+            u_last: config.limits.u_initial,
+            rate_step,
+            diagnostics: Diagnostics::default(),
+        })
+    }
+
+    /// One control period, the one-call form: takes y(k), returns u(k) and
+    /// the status. Equivalent to [`Controller::output`] followed by
+    /// [`Controller::update`].
+    ///
+    /// Contract: bounded time (no data-dependent loop, at most one Givens
+    /// sweep of the regression, or one O(ρ·m) fold at the hand-over), no
+    /// allocation, no panic. A NaN/±∞ or implausible `y` is rejected: the
+    /// safe action is output and the window is not polluted. The returned u
+    /// is always finite and inside the limits.
+    #[inline]
+    pub fn step(&mut self, y: F) -> Output<F, RHO> {
+        self.output(y);
+        self.update()
+    }
+
+    /// [`Controller::step`] for a sample the caller knows is missing (e.g.
+    /// ADC overrun): handled like a rejected sample.
+    pub fn step_missed(&mut self) -> Output<F, RHO> {
+        self.output_missed();
+        self.update()
+    }
+
+    /// The minimum-latency half of a step: u(k) from y(k). Costs one
+    /// subtraction, one multiply-add, the limits and the validity check;
+    /// everything else was prepared by the previous [`Controller::update`].
+    /// Call [`Controller::update`] after writing u to the actuator (if it is
+    /// not called, the next `output` runs it first).
+    #[inline]
+    pub fn output(&mut self, y: F) -> F {
+        if self.pending.is_some() {
+            self.update();
+        }
+        let sample = if !y.is_finite() {
+            Err(SampleFault::NonFinite)
+        } else if !(y >= self.config.y_min && y <= self.config.y_max) {
+            Err(SampleFault::Implausible)
+        } else {
+            Ok(y)
+        };
+        self.output_sample(sample)
+    }
+
+    /// The minimum-latency half of [`Controller::step_missed`].
+    pub fn output_missed(&mut self) -> F {
+        if self.pending.is_some() {
+            self.update();
+        }
+        self.output_sample(Err(SampleFault::Missed))
+    }
+
+    #[inline(always)]
+    fn output_sample(&mut self, sample: Result<F, SampleFault>) -> F {
+        let (u, fault, y) = match (&self.state, sample) {
+            (State::Exciting { next_u, .. }, Ok(y)) => (Some(*next_u), None, Some(y)),
+            (State::Running(r), Ok(y)) if r.ready => {
+                let u = r.law_value(y, self.window.y[0]);
+                if u.is_finite() {
+                    (Some(u), None, Some(y))
+                } else {
+                    (None, Some(SampleFault::Anomaly), None)
+                }
+            }
+            (_, Ok(y)) => (None, None, Some(y)),
+            (_, Err(f)) => (None, Some(f), None),
+        };
+        match fault {
+            Some(SampleFault::Missed) => {
+                self.diagnostics.missed = self.diagnostics.missed.saturating_add(1)
+            }
+            Some(SampleFault::Anomaly) => {
+                self.diagnostics.anomalies = self.diagnostics.anomalies.saturating_add(1);
+                self.diagnostics.anomaly_latched = true;
+            }
+            Some(_) => self.diagnostics.rejected = self.diagnostics.rejected.saturating_add(1),
+            None => {}
+        }
+        let wanted = match (u, self.config.safe) {
+            (Some(u), _) => u,
+            (None, SafeAction::Hold) => self.u_last,
+            (None, SafeAction::Fixed(v)) => v,
+        };
+        let u = self.limit(wanted);
+        self.pending = Some(Pending { y, u, fault });
+        u
+    }
+
+    /// Clamps to the limits and the rate limit around the last applied u.
+    #[inline(always)]
+    fn limit(&mut self, u: F) -> F {
+        let lim = &self.config.limits;
+        let lo = lim.u_min.max(self.u_last - self.rate_step);
+        let hi = lim.u_max.min(self.u_last + self.rate_step);
+        let v = u.max(lo).min(hi);
+        if v != u {
+            self.diagnostics.saturated = self.diagnostics.saturated.saturating_add(1);
+        }
+        self.u_last = v;
+        v
+    }
+
+    /// The rest of a step, after u(k) has been written: records y(k) and
+    /// u(k) in the window, reconstructs ξ̂(k), α̂(k), advances the
+    /// identification, and prepares the next sample. Bounded time, no panic.
+    /// Without a preceding [`Controller::output`] it only reports the status.
+    #[inline]
+    pub fn update(&mut self) -> Output<F, RHO> {
+        let Some(p) = self.pending.take() else {
+            return Output {
+                u: self.u_last,
+                phase: self.phase(),
+                estimate: None,
+                fault: None,
+            };
+        };
+        let mut fault = p.fault;
+        let mut estimate = None;
+        let mut y = p.y;
+        match &mut self.state {
+            State::Exciting { ident, samples, .. } => {
+                let inputs = self.window.inputs_oldest_first::<N>();
+                ident.push(y, &inputs, usize::from(self.window.inputs) >= N);
+                *samples = samples.saturating_add(1);
+            }
+            State::Running(r) => {
+                if let (Some(yk), true) = (y, r.ready && fault.is_none()) {
+                    let x = r.estimate(&self.model, yk, self.window.y[0]);
+                    if x.iter().all(|v| v.is_finite()) {
+                        let mut xi = [F::zero(); RHO];
+                        for (a, b) in xi.iter_mut().zip(x.iter()) {
+                            *a = *b;
+                        }
+                        estimate = Some(Estimate {
+                            xi,
+                            alpha: x[N - 1],
+                        });
+                    } else {
+                        fault = Some(SampleFault::Anomaly);
+                        self.diagnostics.anomalies = self.diagnostics.anomalies.saturating_add(1);
+                        self.diagnostics.anomaly_latched = true;
+                        y = None;
+                    }
+                }
+            }
+            State::Refused(_) => {}
+        }
+        self.window.push(y, p.u);
+        self.advance();
+        Output {
+            u: p.u,
+            phase: self.phase(),
+            estimate,
+            fault,
+        }
+    }
+
+    /// Phase transitions and preparation of the next sample.
+    #[inline(always)]
+    fn advance(&mut self) {
+        match &mut self.state {
+            State::Exciting {
+                ident,
+                samples,
+                next_u,
+            } => {
+                if usize::from(ident.rows()) >= L {
+                    let (cert, refusal) =
+                        ident.certify(self.model.inv_gamma0, &self.config.acceptance);
+                    self.certificate = Some(cert);
+                    self.state = match refusal {
+                        Some(r) => State::Refused(r),
+                        None => {
+                            let (q, c) = law_coefficients(&self.config, cert.beta_hat);
+                            let mut rec = Reconstruction::new(&self.model, cert.beta_hat, &q, c);
+                            rec.prepare(&self.model, &self.window);
+                            State::Running(rec)
+                        }
+                    };
+                } else if *samples >= self.config.acceptance.max_excitation_samples {
+                    self.state = State::Refused(Refusal::ExcitationTimeout);
+                } else {
+                    *next_u = self.source.next_sample();
+                }
+            }
+            State::Running(r) => r.prepare(&self.model, &self.window),
+            State::Refused(_) => {}
+        }
+    }
+
+    /// Restarts the identification window (after a refusal, or to
+    /// re-identify β̂): the excitation continues the seeded sequence.
+    /// Window and limits are kept; the loop opens until the new window
+    /// completes.
+    pub fn restart_excitation(&mut self) {
+        self.pending = None;
+        let next_u = self.source.next_sample();
+        self.state = State::Exciting {
+            ident: Identification::new(),
+            samples: 0,
+            next_u,
+        };
+    }
+
+    /// Back to the state right after construction (same seed): the same
+    /// inputs then give bit-identical outputs.
+    pub fn reset(&mut self) {
+        let config = self.config;
+        if let Ok(fresh) = Self::new(config) {
+            *self = fresh;
+        }
+    }
+
+    /// Clears the latched anomaly flag.
+    pub fn clear_anomaly(&mut self) {
+        self.diagnostics.anomaly_latched = false;
+    }
+
+    /// Installs new gains between samples, without re-identification or a
+    /// reset of the window: the law is re-folded (O(ρ·m)) and takes effect
+    /// at the next sample. Errors leave the controller unchanged.
+    pub fn set_gains(&mut self, gains: Gains<F, RHO>) -> Result<(), ConfigError> {
+        gains.validate()?;
+        self.config.gains = gains;
+        self.refold();
+        Ok(())
+    }
+
+    /// Installs a new reference between samples (see [`Controller::set_gains`]).
+    pub fn set_reference(&mut self, reference: Reference<F, RHO>) -> Result<(), ConfigError> {
+        reference.validate()?;
+        self.config.reference = reference;
+        self.refold();
+        Ok(())
+    }
+
+    fn refold(&mut self) {
+        if let State::Running(r) = &mut self.state {
+            let (q, c) = law_coefficients(&self.config, r.beta_hat);
+            r.fold_law(&self.model, &q, c);
+            r.prepare(&self.model, &self.window);
+        }
+    }
+
+    /// The current phase.
+    pub fn phase(&self) -> Phase {
+        match &self.state {
+            State::Exciting { .. } => Phase::Exciting,
+            State::Running(r) if r.ready => Phase::Running,
+            State::Running(_) => Phase::Recovering,
+            State::Refused(r) => Phase::Refused(*r),
+        }
+    }
+
+    /// β̂ once the identification has been accepted.
+    pub fn beta_hat(&self) -> Option<F> {
+        match &self.state {
+            State::Running(r) => Some(r.beta_hat),
+            _ => None,
+        }
+    }
+
+    /// The certificate of the last completed identification window.
+    pub fn certificate(&self) -> Option<&Certificate<F>> {
+        self.certificate.as_ref()
+    }
+
+    /// Counters of rejected, missed and anomalous samples.
+    pub fn diagnostics(&self) -> Diagnostics {
+        self.diagnostics
+    }
+
+    /// The validated configuration (with the gains and reference in force).
+    pub fn config(&self) -> &Config<F, RHO> {
+        &self.config
+    }
+
+    /// The model matrices built at construction.
+    pub fn model(&self) -> &Model<F, RHO, N, M> {
+        &self.model
+    }
+
+    /// The last applied input.
+    pub fn last_input(&self) -> F {
+        self.u_last
+    }
+}
+
+/// The law u = β̂⁻¹(−α̂ + K(ξ̂ − ξ_ref) + y_ref^(ρ)) as q·x̄̂ + c.
+fn law_coefficients<F: Real, const RHO: usize, const N: usize>(
+    config: &Config<F, RHO>,
+    beta_hat: F,
+) -> ([F; N], F) {
+    let inv = F::one() / beta_hat;
+    let mut q = [F::zero(); N];
+    let mut c = config.reference.feedforward;
+    for ((qi, k), r) in q
+        .iter_mut()
+        .zip(config.gains.0.iter())
+        .zip(config.reference.xi.iter())
+    {
+        *qi = *k * inv;
+        c = c - *k * *r;
+    }
+    q[N - 1] = -inv;
+    (q, c * inv)
+}

@@ -1,0 +1,124 @@
+//! Configuration errors (construction time) and the reasons the controller
+//! refuses to close the loop or rejects a sample (run time).
+
+use core::fmt;
+
+/// An invalid configuration, reported by [`crate::Controller::new`] (and by the
+/// setters that install new gains, references or limits). Nothing is built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConfigError {
+    /// `T` is not finite or not strictly positive, or so small that
+    /// `T^ρ/ρ!` underflows in the scalar type.
+    SamplePeriod,
+    /// A gain of `K` is not finite.
+    Gains,
+    /// The desired poles are not finite or not closed under conjugation.
+    Poles,
+    /// A reference value is not finite.
+    Reference,
+    /// `u_min`/`u_max` are not finite or `u_min ≥ u_max`, or the rate limit
+    /// or the initial input is invalid.
+    ActuatorLimits,
+    /// The plausibility bounds on `y` are NaN or `y_min ≥ y_max`.
+    OutputBounds,
+    /// The excitation's parameters are not finite or non-positive, or its
+    /// range is not inside `[u_min, u_max]`.
+    Excitation,
+    /// The fixed safe output is not finite or outside `[u_min, u_max]`.
+    SafeOutput,
+    /// `β_min` is not finite or not strictly positive.
+    BetaMin,
+    /// One of the identification acceptance thresholds (rank tolerance,
+    /// error bound, resolution, excitation timeout) is invalid.
+    Acceptance,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::SamplePeriod => "sample period T must be finite and > 0 (and T^rho/rho! representable)",
+            Self::Gains => "gains K must be finite",
+            Self::Poles => "poles must be finite and closed under complex conjugation",
+            Self::Reference => "reference values must be finite",
+            Self::ActuatorLimits => "actuator limits need finite u_min < u_max, a finite rate limit > 0 and an initial u inside the limits",
+            Self::OutputBounds => "output plausibility bounds need y_min < y_max (infinite allowed)",
+            Self::Excitation => "excitation parameters must be finite, > 0, and its range inside [u_min, u_max]",
+            Self::SafeOutput => "fixed safe output must be finite and inside [u_min, u_max]",
+            Self::BetaMin => "beta_min must be finite and > 0",
+            Self::Acceptance => "identification thresholds must be finite and > 0 (rank tolerance < 1, timeout >= l + rho + 1)",
+        })
+    }
+}
+
+impl core::error::Error for ConfigError {}
+
+/// Why the identification certificate was refused; the controller then stays
+/// in its safe state until [`crate::Controller::restart_excitation`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Refusal {
+    /// The regression matrix 𝒵₀ is numerically rank deficient (e.g. constant
+    /// excitation): `rank` of `columns` = 2ρ + 2.
+    RankDeficient {
+        /// Numerical rank found.
+        rank: u8,
+        /// Required rank 2ρ + 2.
+        columns: u8,
+    },
+    /// The estimated relative error of β̂ (condition × data resolution)
+    /// exceeds the configured bound: the data cannot determine β̂ in this
+    /// scalar type.
+    IllConditioned,
+    /// β̂ (or an intermediate of the fit) is not finite.
+    NotFinite,
+    /// |β̂| is below the configured `β_min`.
+    BetaTooSmall,
+    /// The sign of β̂ contradicts the declared sign of β.
+    SignMismatch,
+    /// Too many rejected samples: the window did not complete within the
+    /// configured number of excitation samples.
+    ExcitationTimeout,
+}
+
+impl fmt::Display for Refusal {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::RankDeficient { rank, columns } => write!(
+                f,
+                "regression data rank deficient ({rank} of {columns}): excitation not persistently exciting"
+            ),
+            Self::IllConditioned => f.write_str("regression too ill-conditioned for the scalar type and data resolution"),
+            Self::NotFinite => f.write_str("identified beta is not finite"),
+            Self::BetaTooSmall => f.write_str("identified |beta| below beta_min"),
+            Self::SignMismatch => f.write_str("identified beta has the wrong sign"),
+            Self::ExcitationTimeout => f.write_str("excitation window did not complete (too many rejected samples)"),
+        }
+    }
+}
+
+impl core::error::Error for Refusal {}
+
+/// What was wrong with one sample. The sample did not enter the window and
+/// the output of that sample is the configured safe action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleFault {
+    /// `y` was NaN or ±∞.
+    NonFinite,
+    /// `y` was outside the configured plausibility bounds.
+    Implausible,
+    /// The caller reported the sample as missed.
+    Missed,
+    /// A finite, plausible sample produced a non-finite intermediate (e.g.
+    /// overflow); the anomaly flag is latched.
+    Anomaly,
+}
+
+impl fmt::Display for SampleFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::NonFinite => "non-finite measurement",
+            Self::Implausible => "measurement outside plausibility bounds",
+            Self::Missed => "missed sample",
+            Self::Anomaly => "non-finite intermediate",
+        })
+    }
+}

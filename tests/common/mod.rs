@@ -1,0 +1,164 @@
+//! Shared helpers of the integration tests: the exact discrete model the
+//! estimator assumes, and a batch reference of the paper's β̂.
+#![allow(dead_code)]
+
+use ddfl::core_ctl::{Config, Controller, Gains, Model, Phase, Real};
+use nalgebra::{DMatrix, DVector, SMatrix};
+
+/// The exact discrete chain-of-integrators plant with constant α: x(k+1) =
+/// Ā x(k) + B̄ β u(k), x = (ξ₁ … ξ_ρ, α), in f64.
+pub struct ExactPlant<const N: usize> {
+    pub a: SMatrix<f64, N, N>,
+    pub b: SMatrix<f64, N, 1>,
+    pub x: SMatrix<f64, N, 1>,
+    pub beta: f64,
+}
+
+impl<const N: usize> ExactPlant<N> {
+    pub fn new<const RHO: usize, const M: usize>(
+        model: &Model<f64, RHO, N, M>,
+        x0: [f64; N],
+        beta: f64,
+    ) -> Self {
+        Self {
+            a: model.a_bar(),
+            b: model.b_bar(),
+            x: SMatrix::from_column_slice(&x0),
+            beta,
+        }
+    }
+    pub fn y(&self) -> f64 {
+        self.x[0]
+    }
+    pub fn advance(&mut self, u: f64) {
+        self.x = self.a * self.x + self.b * (self.beta * u);
+    }
+}
+
+/// Closed-loop poles at −2, −3, …: gains for any ρ.
+pub fn gains_for<const RHO: usize>() -> [f64; RHO] {
+    let mut poles = [0.0; RHO];
+    for (i, p) in poles.iter_mut().enumerate() {
+        *p = -2.0 - i as f64;
+    }
+    Gains::<f64, RHO>::from_real_poles(poles).unwrap().0
+}
+
+/// The outcome of an exactness run.
+#[derive(Debug, Default)]
+pub struct Exactness {
+    pub beta_rel: f64,
+    /// max over running samples of ‖x̂ − x‖₂ / ‖x‖₂
+    pub state_rel: f64,
+    pub running_samples: usize,
+    /// the certificate's error bound and condition estimate
+    pub error_bound: f64,
+    pub condition: f64,
+    pub ys: Vec<f64>,
+    pub us: Vec<f64>,
+}
+
+/// Runs the controller in scalar type `F` on the exact plant (simulated in
+/// f64, measured as `F`), comparing β̂ and x̂ with the truth over the first
+/// `check` running samples.
+pub fn exactness<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+    t: f64,
+    x0: [f64; N],
+    beta: f64,
+    check: usize,
+) -> Exactness {
+    exactness_measured::<F, RHO, N, M, L>(t, x0, beta, check, |y| y)
+}
+
+/// [`exactness`] with a measurement map applied to y before the controller
+/// sees it (e.g. rounding to f32).
+pub fn exactness_measured<
+    F: Real,
+    const RHO: usize,
+    const N: usize,
+    const M: usize,
+    const L: usize,
+>(
+    t: f64,
+    x0: [f64; N],
+    beta: f64,
+    check: usize,
+    measure: impl Fn(f64) -> f64,
+) -> Exactness {
+    let model64 = Model::<f64, RHO, N, M>::new(t).unwrap();
+    let mut plant = ExactPlant::<N>::new(&model64, x0, beta);
+    let k = gains_for::<RHO>().map(F::from_f64);
+    let cfg = Config::<F, RHO>::new(F::from_f64(t), k);
+    let mut ctl = Controller::<F, RHO, N, M, L>::new(cfg).unwrap();
+    let mut r = Exactness::default();
+    let mut samples = 0usize;
+    while r.running_samples < check {
+        samples += 1;
+        assert!(
+            samples < 10_000,
+            "never reached the running phase: {:?} {:?}",
+            ctl.phase(),
+            ctl.certificate()
+        );
+        let y = F::from_f64(measure(plant.y()));
+        let out = ctl.step(y);
+        if out.phase == Phase::Exciting || r.ys.len() < L + RHO + 1 {
+            r.ys.push(y.to_f64());
+            r.us.push(out.u.to_f64());
+        }
+        if let Some(est) = out.estimate {
+            let mut xh = [0.0; N];
+            for i in 0..RHO {
+                xh[i] = est.xi[i].to_f64();
+            }
+            xh[N - 1] = est.alpha.to_f64();
+            let xh = SMatrix::<f64, N, 1>::from_column_slice(&xh);
+            r.state_rel = r.state_rel.max((xh - plant.x).norm() / plant.x.norm());
+            r.running_samples += 1;
+        }
+        plant.advance(out.u.to_f64());
+    }
+    r.beta_rel = (ctl.beta_hat().unwrap().to_f64() - beta).abs() / beta.abs();
+    let cert = ctl.certificate().unwrap();
+    r.error_bound = cert.error_bound.to_f64();
+    r.condition = cert.condition.to_f64();
+    r
+}
+
+/// The paper's 𝒵₀ (2ρ+2 × l) and target row from the first l+ρ+1 outputs
+/// and l+ρ inputs: column c is φ(j) = [y(j−ρ−1) … y(j−1), u(j−ρ−1) … u(j−1)],
+/// j = ρ+1+c.
+pub fn hankel(ys: &[f64], us: &[f64], n: usize, l: usize) -> (DMatrix<f64>, DVector<f64>) {
+    let z0 = DMatrix::from_fn(2 * n, l, |r, c| {
+        let j = n + c;
+        if r < n {
+            ys[j - n + r]
+        } else {
+            us[j - n + (r - n)]
+        }
+    });
+    let target = DVector::from_fn(l, |c, _| ys[n + c]);
+    (z0, target)
+}
+
+/// β̂ of the paper by batch SVD pseudo-inverse: row ρ+1 of 𝒵₁𝒵₀^†,
+/// element 2ρ+2, times ρ!/T^ρ. Also returns κ₂(𝒵₀).
+pub fn batch_beta(ys: &[f64], us: &[f64], rho: usize, l: usize, t: f64) -> (f64, f64) {
+    let n = rho + 1;
+    let (z0, target) = hankel(ys, us, n, l);
+    let svd = z0.clone().svd(true, true);
+    let sv = &svd.singular_values;
+    let kappa = sv.max() / sv.min();
+    let pinv = svd.pseudo_inverse(0.0).unwrap();
+    let theta = target.transpose() * pinv;
+    let fact: f64 = (1..=rho).map(|i| i as f64).product();
+    (theta[2 * n - 1] * fact / t.powi(rho as i32), kappa)
+}
+
+/// κ₂ of the backward observability matrix O.
+pub fn kappa_o<const RHO: usize, const N: usize, const M: usize>(t: f64) -> f64 {
+    let o = Model::<f64, RHO, N, M>::new(t).unwrap().observability();
+    let o = DMatrix::from_fn(M, N, |i, j| o[(i, j)]);
+    let sv = o.svd(false, false).singular_values;
+    sv.max() / sv.min()
+}
