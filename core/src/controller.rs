@@ -399,6 +399,21 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         }
     }
 
+    /// [`Controller::update`] when the input actually applied differs from the
+    /// one [`Controller::output`] commanded (manual override, an external
+    /// limiter, or replaying logged data): the window records `u_applied`,
+    /// so reconstruction and identification stay consistent with the plant.
+    /// A non-finite `u_applied` is ignored (the commanded u is recorded).
+    pub fn update_applied(&mut self, u_applied: F) -> Output<F, RHO> {
+        if let Some(p) = self.pending.as_mut() {
+            if u_applied.is_finite() {
+                p.u = u_applied;
+                self.u_last = u_applied;
+            }
+        }
+        self.update()
+    }
+
     /// Phase transitions and preparation of the next sample.
     #[inline(always)]
     fn advance(&mut self) {

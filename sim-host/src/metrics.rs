@@ -1,0 +1,157 @@
+//! Summary numbers of a trace (what the paper's claims are stated in).
+
+use crate::controllers::PhaseTag;
+use crate::sampled_loop::Trace;
+use serde::Serialize;
+
+/// Median, 99th percentile and maximum of per-step times (ns).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Timing {
+    /// Median.
+    pub median: u64,
+    /// 99th percentile.
+    pub p99: u64,
+    /// Maximum.
+    pub max: u64,
+    /// Number of steps.
+    pub count: usize,
+}
+
+impl Timing {
+    /// Of a set of samples.
+    pub fn of(mut v: Vec<u64>) -> Self {
+        if v.is_empty() {
+            return Self::default();
+        }
+        v.sort_unstable();
+        let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+        Self {
+            median: q(0.5),
+            p99: q(0.99),
+            max: *v.last().unwrap_or(&0),
+            count: v.len(),
+        }
+    }
+}
+
+/// Median of finite values (NaN if none).
+pub fn median(mut v: Vec<f64>) -> f64 {
+    v.retain(|x| x.is_finite());
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// The metrics of one run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Metrics {
+    /// β̂ (NaN without identification).
+    pub beta_hat: f64,
+    /// ‖ξ(t_end)‖.
+    pub xi_norm_final: f64,
+    /// max ‖ξ‖ over the last third of the run.
+    pub xi_norm_max_last_third: f64,
+    /// min ‖η‖ over the last half.
+    pub eta_norm_min_last_half: f64,
+    /// max ‖η‖ over the last half.
+    pub eta_norm_max_last_half: f64,
+    /// max |u|.
+    pub u_abs_max: f64,
+    /// ∫|ξ₁| dt over the run (IAE of y).
+    pub iae_y: f64,
+    /// median over closed-loop samples of ‖ξ − ξ̂‖.
+    pub xi_error_median: f64,
+    /// median over closed-loop samples of |α − α̂|.
+    pub alpha_error_median: f64,
+    /// Time of the first closed-loop sample (s).
+    pub handover_t: f64,
+    /// Whether any applied u was non-finite.
+    pub u_non_finite: bool,
+    /// Step times per phase (ns).
+    pub step_ns: std::collections::BTreeMap<&'static str, Timing>,
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+impl Metrics {
+    /// Of a trace of a plant with `n_eta` internal states.
+    pub fn of(trace: &Trace, n_eta: usize) -> Self {
+        let rho = trace.rho;
+        let r = &trace.records;
+        let len = r.len();
+        let xi_norm = |i: usize| norm(&r[i].truth.xi[..rho]);
+        let eta_norm = |i: usize| norm(&r[i].truth.eta[..n_eta]);
+        let last_third = (2 * len) / 3;
+        let last_half = len / 2;
+        let mut m = Metrics {
+            beta_hat: r.last().and_then(|x| x.rep.beta_hat).unwrap_or(f64::NAN),
+            xi_norm_final: xi_norm(len - 1),
+            xi_norm_max_last_third: (last_third..len).map(xi_norm).fold(0.0, f64::max),
+            eta_norm_min_last_half: (last_half..len).map(eta_norm).fold(f64::INFINITY, f64::min),
+            eta_norm_max_last_half: (last_half..len).map(eta_norm).fold(0.0, f64::max),
+            u_abs_max: r.iter().map(|x| x.rep.u.abs()).fold(0.0, f64::max),
+            iae_y: r.iter().map(|x| x.truth.xi[0].abs()).sum::<f64>() * trace.t,
+            u_non_finite: r.iter().any(|x| !x.rep.u.is_finite()),
+            handover_t: f64::NAN,
+            ..Default::default()
+        };
+        let mut xi_err = Vec::new();
+        let mut alpha_err = Vec::new();
+        for x in r {
+            if let (Some(xh), Some(ah)) = (x.rep.xi_hat, x.rep.alpha_hat) {
+                if m.handover_t.is_nan() {
+                    m.handover_t = x.t;
+                }
+                let d: Vec<f64> = (0..rho).map(|i| xh[i] - x.truth.xi[i]).collect();
+                xi_err.push(norm(&d));
+                alpha_err.push((ah - x.truth.alpha).abs());
+            }
+        }
+        m.xi_error_median = median(xi_err);
+        m.alpha_error_median = median(alpha_err);
+        for phase in PhaseTag::ALL {
+            let ns: Vec<u64> = r
+                .iter()
+                .filter(|x| x.rep.phase == Some(phase) && !x.rep.handover)
+                .map(|x| x.rep.ns)
+                .collect();
+            if !ns.is_empty() {
+                m.step_ns.insert(phase.as_str(), Timing::of(ns));
+            }
+        }
+        let hand: Vec<u64> = r
+            .iter()
+            .filter(|x| x.rep.handover)
+            .map(|x| x.rep.ns)
+            .collect();
+        if !hand.is_empty() {
+            m.step_ns.insert("handover", Timing::of(hand));
+        }
+        m
+    }
+}
+
+/// Least-squares slope of log(y) against log(x) (finite, positive pairs).
+pub fn loglog_slope(x: &[f64], y: &[f64]) -> f64 {
+    let pts: Vec<(f64, f64)> = x
+        .iter()
+        .zip(y)
+        .filter(|(a, b)| **a > 0.0 && **b > 0.0 && b.is_finite())
+        .map(|(a, b)| (a.ln(), b.ln()))
+        .collect();
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    sxy / sxx
+}

@@ -1,0 +1,39 @@
+//! The plant interface: continuous-time dynamics ż = f(z, u), y = h(z),
+//! plus the ground truth (ξ, η, α, β) used only for reporting and by the
+//! oracle baseline. The controller under test never sees it.
+
+/// Largest ρ and n − ρ a plant may have (sizes of [`Truth`]).
+pub const MAX_PART: usize = 4;
+
+/// The normal-form quantities at one state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Truth {
+    /// ξ = (y, ẏ, …, y^(ρ−1)); entries ≥ ρ are 0.
+    pub xi: [f64; MAX_PART],
+    /// The internal state η; entries ≥ n − ρ are 0.
+    pub eta: [f64; MAX_PART],
+    /// α(ξ, η) = L_f^ρ h.
+    pub alpha: f64,
+    /// β(ξ, η) = L_g L_f^{ρ−1} h.
+    pub beta: f64,
+}
+
+/// A continuous-time SISO plant. `rhs` and `truth` write into their
+/// arguments and must not allocate: they are called four times per RK4
+/// substep.
+pub trait Plant: Send + Sync {
+    /// A short name (used in scenario files and reports).
+    fn name(&self) -> &'static str;
+    /// State dimension n.
+    fn dim(&self) -> usize;
+    /// Relative degree ρ.
+    fn relative_degree(&self) -> usize;
+    /// ż = f(z, u), written into `dz` (`dz.len() == z.len() == dim()`).
+    fn rhs(&self, z: &[f64], u: f64, dz: &mut [f64]);
+    /// y = h(z).
+    fn output(&self, z: &[f64]) -> f64;
+    /// ξ, η, α and β at state z.
+    fn truth(&self, z: &[f64]) -> Truth;
+    /// The default initial state.
+    fn initial_state(&self) -> Vec<f64>;
+}

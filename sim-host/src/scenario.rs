@@ -1,0 +1,358 @@
+//! Scenarios: a plant, a ddfl controller, the loop options and the
+//! baselines, from a TOML file or built in (the paper's cases).
+//!
+//! ```toml
+//! name = "case1"
+//! duration = 15.0
+//!
+//! [plant]
+//! name = "paper"            # paper | minimum-phase | rho3 | rho1
+//! delta = 1.0
+//! perturbation = "0.3sin"   # none | 0.3sin
+//! initial = [1.0, 0.0, 2.5, 0.0]
+//!
+//! [controller]
+//! scalar = "f64"            # f32 | f64
+//! rho = 2
+//! m = 3
+//! l = 8
+//! T = 0.02
+//! gains = [-20.0, -10.0]
+//! excitation = { kind = "gaussian", std_dev = 1.0, bound = 4.0 }
+//! seed = 1
+//!
+//! [simulation]
+//! noise_std = 0.0
+//! delay = 0.0
+//! quantization = { bits = 12, lo = -5.0, hi = 5.0 }
+//! injections = [{ kind = "nan-burst", start = 5.0, duration = 0.1 }]
+//!
+//! [baselines]
+//! oracle = true
+//! adrc_omega_o = 50.0
+//! ```
+
+use crate::baselines::{Adrc, Oracle};
+use crate::controllers::{DdflSpec, SampledController};
+use crate::integrate::default_substeps;
+use crate::metrics::Metrics;
+use crate::plant::Plant;
+use crate::plants::{BetaPerturbation, MinimumPhase, PaperPlant, Rho1Plant, Rho3Plant};
+use crate::sampled_loop::{simulate, Injection, LoopOptions, Quantization, Trace};
+use serde::{Deserialize, Serialize};
+
+/// The plant of a scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum PlantSpec {
+    /// [`PaperPlant`].
+    Paper {
+        /// δ.
+        delta: f64,
+        /// Δβ.
+        perturbation: BetaPerturbation,
+        /// Initial (ξ₁, ξ₂, η₁, η₂).
+        #[serde(default)]
+        initial: Option<Vec<f64>>,
+    },
+    /// [`MinimumPhase`].
+    MinimumPhase {
+        /// Initial (ξ₁, ξ₂, η₁, η₂).
+        #[serde(default)]
+        initial: Option<Vec<f64>>,
+    },
+    /// [`Rho3Plant`].
+    Rho3 {
+        /// Initial (ξ₁, ξ₂, ξ₃, η₁, η₂).
+        #[serde(default)]
+        initial: Option<Vec<f64>>,
+    },
+    /// [`Rho1Plant`].
+    Rho1 {
+        /// Initial (ξ₁, η₁, η₂).
+        #[serde(default)]
+        initial: Option<Vec<f64>>,
+    },
+}
+
+impl PlantSpec {
+    /// The plant and its initial state.
+    pub fn build(&self) -> (Box<dyn Plant>, Vec<f64>) {
+        let (p, init): (Box<dyn Plant>, &Option<Vec<f64>>) = match self {
+            Self::Paper {
+                delta,
+                perturbation,
+                initial,
+            } => (
+                Box::new(PaperPlant {
+                    delta: *delta,
+                    perturbation: *perturbation,
+                }),
+                initial,
+            ),
+            Self::MinimumPhase { initial } => (Box::new(MinimumPhase), initial),
+            Self::Rho3 { initial } => (Box::new(Rho3Plant), initial),
+            Self::Rho1 { initial } => (Box::new(Rho1Plant), initial),
+        };
+        let z0 = init.clone().unwrap_or_else(|| p.initial_state());
+        (p, z0)
+    }
+}
+
+/// Loop options of a scenario.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// RK4 substeps per period (default: steps ≤ 1 ms, ≥ 4).
+    #[serde(default)]
+    pub substeps: Option<usize>,
+    /// σ of Gaussian measurement noise.
+    #[serde(default)]
+    pub noise_std: f64,
+    /// Seed of noise and injections.
+    #[serde(default)]
+    pub noise_seed: u64,
+    /// ADC quantization.
+    #[serde(default)]
+    pub quantization: Option<Quantization>,
+    /// Computation delay, fraction of T in [0, 1).
+    #[serde(default)]
+    pub delay: f64,
+    /// Injected measurement faults.
+    #[serde(default)]
+    pub injections: Vec<Injection>,
+}
+
+/// Which baselines run beside ddfl.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaselineSpec {
+    /// Oracle feedback linearization.
+    #[serde(default = "yes")]
+    pub oracle: bool,
+    /// ADRC observer bandwidth (rad/s); `None` = no ADRC.
+    #[serde(default = "default_omega")]
+    pub adrc_omega_o: Option<f64>,
+}
+
+fn yes() -> bool {
+    true
+}
+fn default_omega() -> Option<f64> {
+    Some(50.0)
+}
+fn default_duration() -> f64 {
+    15.0
+}
+
+impl Default for BaselineSpec {
+    fn default() -> Self {
+        Self {
+            oracle: true,
+            adrc_omega_o: default_omega(),
+        }
+    }
+}
+
+/// A complete scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name (file names in the output).
+    pub name: String,
+    /// Duration (s).
+    #[serde(default = "default_duration")]
+    pub duration: f64,
+    /// Plant.
+    pub plant: PlantSpec,
+    /// Controller under test.
+    pub controller: DdflSpec,
+    /// Loop options.
+    #[serde(default)]
+    pub simulation: SimulationSpec,
+    /// Baselines.
+    #[serde(default)]
+    pub baselines: BaselineSpec,
+}
+
+/// One controller's result in a scenario.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    /// Controller name.
+    pub controller: String,
+    /// Metrics.
+    pub metrics: Metrics,
+    /// The trace.
+    pub trace: Trace,
+}
+
+impl Scenario {
+    /// The paper's case 1 (δ = 1, Δβ = 0.3 sin ξ₁) or case 2 (δ = 0, Δβ = 0)
+    /// at T = 0.02, K = [−20, −10], l = 8, m = 3, 15 s.
+    pub fn paper_case(case: u8, t: f64, seed: u64) -> Self {
+        let (delta, perturbation) = if case == 1 {
+            (1.0, BetaPerturbation::Sin)
+        } else {
+            (0.0, BetaPerturbation::None)
+        };
+        Self {
+            name: format!("case{case}"),
+            duration: 15.0,
+            plant: PlantSpec::Paper {
+                delta,
+                perturbation,
+                initial: None,
+            },
+            controller: DdflSpec::paper(t, seed),
+            simulation: SimulationSpec::default(),
+            baselines: BaselineSpec::default(),
+        }
+    }
+
+    /// Parses and validates a TOML scenario; errors name the field.
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        let s: Self = toml::from_str(text).map_err(|e| format!("scenario: {e}"))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks everything that can be checked before running.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.name.is_empty() || self.name.contains(['/', '\\']) {
+            return Err("name: expected a non-empty file-name-safe string".into());
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return Err(format!(
+                "duration: expected a finite value > 0 s, got {}",
+                self.duration
+            ));
+        }
+        let (plant, z0) = self.plant.build();
+        if z0.len() != plant.dim() {
+            return Err(format!(
+                "plant.initial: expected {} values for plant `{}`, got {}",
+                plant.dim(),
+                plant.name(),
+                z0.len()
+            ));
+        }
+        if self.controller.rho != plant.relative_degree() {
+            return Err(format!(
+                "controller.rho: plant `{}` has relative degree {}, got {}",
+                plant.name(),
+                plant.relative_degree(),
+                self.controller.rho
+            ));
+        }
+        if !(self.controller.t.is_finite()
+            && self.controller.t > 0.0
+            && self.controller.t < self.duration)
+        {
+            return Err(format!(
+                "controller.T: expected 0 < T < duration, got {}",
+                self.controller.t
+            ));
+        }
+        let sim = &self.simulation;
+        if !(sim.noise_std.is_finite() && sim.noise_std >= 0.0) {
+            return Err(format!(
+                "simulation.noise_std: expected a finite value >= 0, got {}",
+                sim.noise_std
+            ));
+        }
+        if !(0.0..1.0).contains(&sim.delay) {
+            return Err(format!(
+                "simulation.delay: expected a fraction of T in [0, 1), got {}",
+                sim.delay
+            ));
+        }
+        if sim.substeps == Some(0) {
+            return Err("simulation.substeps: expected >= 1".into());
+        }
+        if let Some(q) = sim.quantization {
+            if !(1..=31).contains(&q.bits) || !(q.lo < q.hi) {
+                return Err("simulation.quantization: expected bits in 1..=31 and lo < hi".into());
+            }
+        }
+        for inj in &sim.injections {
+            let ok = match *inj {
+                Injection::Stuck { start, duration } | Injection::NanBurst { start, duration } => {
+                    start >= 0.0 && duration > 0.0
+                }
+                Injection::NoiseBurst {
+                    start,
+                    duration,
+                    std_dev,
+                } => start >= 0.0 && duration > 0.0 && std_dev >= 0.0,
+                Injection::Drop { start, probability } => {
+                    start >= 0.0 && (0.0..=1.0).contains(&probability)
+                }
+            };
+            if !ok {
+                return Err(format!(
+                    "simulation.injections: {inj:?}: expected start >= 0, duration > 0, std_dev >= 0, probability in [0, 1]"
+                ));
+            }
+        }
+        if let Some(w) = self.baselines.adrc_omega_o {
+            if !(w.is_finite() && w > 0.0) {
+                return Err(format!(
+                    "baselines.adrc_omega_o: expected a finite value > 0 rad/s, got {w}"
+                ));
+            }
+        }
+        self.controller.build().map(|_| ())
+    }
+
+    /// The loop options.
+    pub fn loop_options(&self) -> LoopOptions {
+        let sim = &self.simulation;
+        LoopOptions {
+            t: self.controller.t,
+            duration: self.duration,
+            substeps: sim
+                .substeps
+                .unwrap_or_else(|| default_substeps(self.controller.t)),
+            noise_std: sim.noise_std,
+            noise_seed: sim.noise_seed,
+            quantization: sim.quantization,
+            delay: sim.delay,
+            injections: sim.injections.clone(),
+        }
+    }
+
+    /// Runs ddfl only.
+    pub fn run_ddfl(&self) -> Result<RunResult, String> {
+        let mut ctl = self.controller.build()?;
+        Ok(self.run_one(ctl.as_mut()))
+    }
+
+    fn run_one(&self, ctl: &mut dyn SampledController) -> RunResult {
+        let (plant, z0) = self.plant.build();
+        let trace = simulate(plant.as_ref(), ctl, &z0, &self.loop_options());
+        let metrics = Metrics::of(&trace, plant.dim() - plant.relative_degree());
+        RunResult {
+            controller: trace.controller.clone(),
+            metrics,
+            trace,
+        }
+    }
+
+    /// Runs ddfl and the configured baselines (ddfl first).
+    pub fn run_all(&self) -> Result<Vec<RunResult>, String> {
+        let mut out = vec![self.run_ddfl()?];
+        if self.baselines.oracle {
+            out.push(self.run_one(&mut Oracle::new(self.controller.gains.clone())));
+        }
+        if let Some(w) = self.baselines.adrc_omega_o {
+            let mut adrc = Adrc::new(
+                self.controller.gains.clone(),
+                self.controller.t,
+                w,
+                self.controller.build()?,
+            );
+            out.push(self.run_one(&mut adrc));
+        }
+        Ok(out)
+    }
+}
