@@ -1,1 +1,2 @@
+//! Criterion benches (issue 4).
 fn main() {}

@@ -84,8 +84,8 @@ fn f32_is_lossless() {
     let round = |y: f64| y as f32 as f64;
     for scale in [1.0, 0.3, 0.1] {
         let x = x0::<3>(scale);
-        let r32 = exactness_measured::<f32, 2, 3, 3, 8>(T, x, BETA, 50, round);
-        let r64 = exactness_measured::<f64, 2, 3, 3, 8>(T, x, BETA, 50, round);
+        let r32 = exactness_measured::<f32, 2, 3, 3, 8>(T, x, BETA, 50, round).unwrap();
+        let r64 = exactness_measured::<f64, 2, 3, 3, 8>(T, x, BETA, 50, round).unwrap();
         eprintln!(
             "scale {scale}: f32 beta_rel={:.2e} state_rel={:.2e}; f64 on f32 data beta_rel={:.2e} state_rel={:.2e}",
             r32.beta_rel, r32.state_rel, r64.beta_rel, r64.state_rel

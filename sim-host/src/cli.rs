@@ -237,7 +237,7 @@ fn run_sweep(file: &Path, over: SweepParam, values: &[f64], seeds: u64, out: &Pa
     ])?;
     for (v, m) in &results {
         w.write_record(
-            &[
+            [
                 v,
                 &m.beta_hat,
                 &m.xi_norm_final,

@@ -139,6 +139,21 @@ fn bounds(series: &[Series], log: (bool, bool)) -> ((f64, f64), (f64, f64)) {
     (pad(xb, log.0), pad(yb, log.1))
 }
 
+/// A compact tick label: 3 significant digits, scientific when small/large.
+fn tick(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-2..1e4).contains(&a) {
+        let s = format!("{v:.1e}");
+        s.replace(".0e", "e")
+    } else {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
 /// Draws an SVG line chart (log axes optional).
 pub fn chart(
     path: &Path,
@@ -156,6 +171,8 @@ pub fn chart(
             ch.configure_mesh()
                 .x_desc(labels.0)
                 .y_desc(labels.1)
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
                 .draw()?;
             for s in series {
                 let pts: Vec<(f64, f64)> = s
@@ -271,9 +288,13 @@ pub fn case_table(name: &str, results: &[RunResult]) -> String {
             .unwrap_or_else(|| "-".into());
         let _ = writeln!(
             s,
-            "  {:<34} {:>8.4} {:>11.3e} {:>11.3e} {:>6.3}..{:<5.3} {:>8.3} {:>8.4} {:>10}",
+            "  {:<34} {:>8} {:>11.3e} {:>11.3e} {:>6.3}..{:<5.3} {:>8.3} {:>8.4} {:>10}",
             r.controller,
-            m.beta_hat,
+            if m.beta_hat.is_finite() {
+                format!("{:.4}", m.beta_hat)
+            } else {
+                "-".into()
+            },
             m.xi_norm_final,
             m.xi_norm_max_last_third,
             m.eta_norm_min_last_half,

@@ -67,7 +67,7 @@ pub fn exactness<F: Real, const RHO: usize, const N: usize, const M: usize, cons
     beta: f64,
     check: usize,
 ) -> Exactness {
-    exactness_measured::<F, RHO, N, M, L>(t, x0, beta, check, |y| y)
+    exactness_measured::<F, RHO, N, M, L>(t, x0, beta, check, |y| y).unwrap()
 }
 
 /// [`exactness`] with a measurement map applied to y before the controller
@@ -84,7 +84,7 @@ pub fn exactness_measured<
     beta: f64,
     check: usize,
     measure: impl Fn(f64) -> f64,
-) -> Exactness {
+) -> Result<Exactness, String> {
     let model64 = Model::<f64, RHO, N, M>::new(t).unwrap();
     let mut plant = ExactPlant::<N>::new(&model64, x0, beta);
     let k = gains_for::<RHO>().map(F::from_f64);
@@ -94,12 +94,9 @@ pub fn exactness_measured<
     let mut samples = 0usize;
     while r.running_samples < check {
         samples += 1;
-        assert!(
-            samples < 10_000,
-            "never reached the running phase: {:?} {:?}",
-            ctl.phase(),
-            ctl.certificate()
-        );
+        if samples >= 10_000 {
+            return Err(format!("{:?}", ctl.phase()));
+        }
         let y = F::from_f64(measure(plant.y()));
         let out = ctl.step(y);
         if out.phase == Phase::Exciting || r.ys.len() < L + RHO + 1 {
@@ -122,7 +119,7 @@ pub fn exactness_measured<
     let cert = ctl.certificate().unwrap();
     r.error_bound = cert.error_bound.to_f64();
     r.condition = cert.condition.to_f64();
-    r
+    Ok(r)
 }
 
 /// The paper's 𝒵₀ (2ρ+2 × l) and target row from the first l+ρ+1 outputs
