@@ -224,8 +224,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
             Some(r) => r * config.sample_period,
             None => F::infinity(),
         };
-        let mut source = ExcitationSource::new(config.excitation, config.seed);
-        let next_u = source.next_sample();
+        let mut source = ExcitationSource::new(config.seed);
+        let next_u = source.next_sample(&config.excitation);
         Ok(Self {
             config,
             model,
@@ -276,13 +276,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         if self.pending.is_some() {
             self.update();
         }
-        let sample = if !y.is_finite() {
-            Err(SampleFault::NonFinite)
-        } else if !(y >= self.config.y_min && y <= self.config.y_max) {
-            Err(SampleFault::Implausible)
-        } else {
-            Ok(y)
-        };
+        let sample = self.classify(y);
         self.output_sample(sample)
     }
 
@@ -294,8 +288,34 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         self.output_sample(Err(SampleFault::Missed))
     }
 
+    /// The u that [`Controller::output`] would apply for `y` now, without
+    /// recording anything: the pure y(k)→u(k) path (classification, one
+    /// multiply-add, validity check, limits). Meaningful after
+    /// [`Controller::update`]; with a sample still pending it returns the
+    /// last applied u.
+    #[inline]
+    pub fn command(&self, y: F) -> F {
+        if self.pending.is_some() {
+            return self.u_last;
+        }
+        let (wanted, _, _) = self.decide(self.classify(y));
+        self.limited(wanted)
+    }
+
     #[inline(always)]
-    fn output_sample(&mut self, sample: Result<F, SampleFault>) -> F {
+    fn classify(&self, y: F) -> Result<F, SampleFault> {
+        if !y.is_finite() {
+            Err(SampleFault::NonFinite)
+        } else if !(y >= self.config.y_min && y <= self.config.y_max) {
+            Err(SampleFault::Implausible)
+        } else {
+            Ok(y)
+        }
+    }
+
+    /// The wanted (unlimited) u, the fault, and the y to record.
+    #[inline(always)]
+    fn decide(&self, sample: Result<F, SampleFault>) -> (F, Option<SampleFault>, Option<F>) {
         let (u, fault, y) = match (&self.state, sample) {
             (State::Exciting { next_u, .. }, Ok(y)) => (Some(*next_u), None, Some(y)),
             (State::Running(r), Ok(y)) if r.ready => {
@@ -309,39 +329,43 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
             (_, Ok(y)) => (None, None, Some(y)),
             (_, Err(f)) => (None, Some(f), None),
         };
-        match fault {
-            Some(SampleFault::Missed) => {
-                self.diagnostics.missed = self.diagnostics.missed.saturating_add(1)
-            }
-            Some(SampleFault::Anomaly) => {
-                self.diagnostics.anomalies = self.diagnostics.anomalies.saturating_add(1);
-                self.diagnostics.anomaly_latched = true;
-            }
-            Some(_) => self.diagnostics.rejected = self.diagnostics.rejected.saturating_add(1),
-            None => {}
-        }
         let wanted = match (u, self.config.safe) {
             (Some(u), _) => u,
             (None, SafeAction::Hold) => self.u_last,
             (None, SafeAction::Fixed(v)) => v,
         };
-        let u = self.limit(wanted);
-        self.pending = Some(Pending { y, u, fault });
-        u
+        (wanted, fault, y)
     }
 
     /// Clamps to the limits and the rate limit around the last applied u.
     #[inline(always)]
-    fn limit(&mut self, u: F) -> F {
+    fn limited(&self, u: F) -> F {
         let lim = &self.config.limits;
         let lo = lim.u_min.max(self.u_last - self.rate_step);
         let hi = lim.u_max.min(self.u_last + self.rate_step);
-        let v = u.max(lo).min(hi);
-        if v != u {
+        u.max(lo).min(hi)
+    }
+
+    #[inline(always)]
+    fn output_sample(&mut self, sample: Result<F, SampleFault>) -> F {
+        let (wanted, fault, y) = self.decide(sample);
+        let d = &mut self.diagnostics;
+        match fault {
+            Some(SampleFault::Missed) => d.missed = d.missed.saturating_add(1),
+            Some(SampleFault::Anomaly) => {
+                d.anomalies = d.anomalies.saturating_add(1);
+                d.anomaly_latched = true;
+            }
+            Some(_) => d.rejected = d.rejected.saturating_add(1),
+            None => {}
+        }
+        let u = self.limited(wanted);
+        if u != wanted {
             self.diagnostics.saturated = self.diagnostics.saturated.saturating_add(1);
         }
-        self.u_last = v;
-        v
+        self.u_last = u;
+        self.pending = Some(Pending { y, u, fault });
+        u
     }
 
     /// The rest of a step, after u(k) has been written: records y(k) and
@@ -439,7 +463,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
                 } else if *samples >= self.config.acceptance.max_excitation_samples {
                     self.state = State::Refused(Refusal::ExcitationTimeout);
                 } else {
-                    *next_u = self.source.next_sample();
+                    *next_u = self.source.next_sample(&self.config.excitation);
                 }
             }
             State::Running(r) => r.prepare(&self.model, &self.window),
@@ -453,7 +477,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// completes.
     pub fn restart_excitation(&mut self) {
         self.pending = None;
-        let next_u = self.source.next_sample();
+        let next_u = self.source.next_sample(&self.config.excitation);
         self.state = State::Exciting {
             ident: Identification::new(),
             samples: 0,

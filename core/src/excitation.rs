@@ -108,10 +108,9 @@ impl SplitMix64 {
     }
 }
 
-/// The running excitation generator: configuration plus generator state.
+/// The state of the excitation generator (the shape lives in the configuration).
 #[derive(Clone, Copy, Debug)]
 pub struct ExcitationSource<F> {
-    shape: Excitation<F>,
     rng: SplitMix64,
     /// Box–Muller's second value, or the LFSR register and hold counter.
     spare: Option<F>,
@@ -120,13 +119,12 @@ pub struct ExcitationSource<F> {
 }
 
 impl<F: Real> ExcitationSource<F> {
-    /// A source for `shape`, seeded with `seed`.
-    pub fn new(shape: Excitation<F>, seed: u64) -> Self {
+    /// A source seeded with `seed`.
+    pub fn new(seed: u64) -> Self {
         let mut rng = SplitMix64::new(seed);
         // A non-zero 31-bit LFSR state derived from the seed.
         let lfsr = ((rng.next_u64() >> 33) as u32 & 0x7FFF_FFFF) | 1;
         Self {
-            shape,
             rng,
             spare: None,
             lfsr,
@@ -147,10 +145,10 @@ impl<F: Real> ExcitationSource<F> {
         F::from_f64(r * c)
     }
 
-    /// The next excitation sample; always inside [`Excitation::range`].
+    /// The next sample of `shape`; always inside [`Excitation::range`].
     /// Fixed cost per call (at most one Box–Muller pair).
-    pub fn next_sample(&mut self) -> F {
-        match self.shape {
+    pub fn next_sample(&mut self, shape: &Excitation<F>) -> F {
+        match *shape {
             Excitation::Gaussian {
                 mean,
                 std_dev,

@@ -160,11 +160,6 @@ pub struct Identification<F, const N: usize> {
     z2: [F; N],
     /// Σ residual² of the rows so far.
     ss_res: F,
-    /// Σ target².
-    ss_target: F,
-    /// Σ of squares of each regression column (y-part, u-part).
-    ss_a: [F; N],
-    ss_b: [F; N],
     /// ∇ⁱy(j−1), i = 0…ρ: the difference table of the last outputs.
     diffs: [F; N],
     /// Consecutive valid outputs in the difference table (saturating).
@@ -191,9 +186,6 @@ impl<F: Real, const N: usize> Identification<F, N> {
             z1: [z; N],
             z2: [z; N],
             ss_res: z,
-            ss_target: z,
-            ss_a: [z; N],
-            ss_b: [z; N],
             diffs: [z; N],
             y_run: 0,
             y_abs_max: z,
@@ -237,13 +229,6 @@ impl<F: Real, const N: usize> Identification<F, N> {
 
     fn add_row(&mut self, a: &mut [F; N], inputs: &[F; N], mut t: F, y: F) {
         let mut b = *inputs;
-        for (s, x) in self.ss_a.iter_mut().zip(a.iter()) {
-            *s = *s + *x * *x;
-        }
-        for (s, x) in self.ss_b.iter_mut().zip(b.iter()) {
-            *s = *s + *x * *x;
-        }
-        self.ss_target = self.ss_target + t * t;
         self.y_abs_max = self.y_abs_max.max(y.abs()).max(a[0].abs());
         for (i, (row11, row12)) in self.r11.iter_mut().zip(self.r12.iter_mut()).enumerate() {
             let (c, s) = givens(&mut row11[i], &mut a[i]);
@@ -283,13 +268,20 @@ impl<F: Real, const N: usize> Identification<F, N> {
     pub fn certify(&self, inv_gamma0: F, acc: &Acceptance<F>) -> (Certificate<F>, Option<Refusal>) {
         let eps = F::epsilon();
         let rows = F::from_f64(f64::from(self.rows.max(1)));
+        // Rotations preserve column norms: ‖𝒵₀ column c‖ = ‖R column c‖, and
+        // ‖target‖² = ‖z‖² + Σ residual².
         let mut norms = [[F::zero(); N]; 2];
-        for (n, s) in norms[0].iter_mut().zip(self.ss_a.iter()) {
-            *n = s.sqrt();
+        for c in 0..N {
+            let mut sa = F::zero();
+            let mut sb = F::zero();
+            for k in 0..N {
+                sa = sa + self.r11[k][c] * self.r11[k][c];
+                sb = sb + self.r12[k][c] * self.r12[k][c] + self.r22[k][c] * self.r22[k][c];
+            }
+            norms[0][c] = sa.sqrt();
+            norms[1][c] = sb.sqrt();
         }
-        for (n, s) in norms[1].iter_mut().zip(self.ss_b.iter()) {
-            *n = s.sqrt();
-        }
+        let ss_target = self.z1.iter().chain(self.z2.iter()).fold(self.ss_res, |s, &z| s + z * z);
         let independent = |d: F, n: F| d.abs() > acc.rank_tolerance * n && n > F::zero();
         let mut rank = 0u8;
         for i in 0..N {
@@ -298,7 +290,7 @@ impl<F: Real, const N: usize> Identification<F, N> {
         }
         let columns = (2 * N) as u8;
         let residual_rms = (self.ss_res / rows).sqrt();
-        let target_rms = (self.ss_target / rows).sqrt();
+        let target_rms = (ss_target / rows).sqrt();
         let residual_relative = if target_rms > F::zero() {
             residual_rms / target_rms
         } else {
@@ -364,7 +356,7 @@ impl<F: Real, const N: usize> Identification<F, N> {
             da_f2 = da_f2 + da_y * da_y + da_u * da_u;
             amp = amp * two;
         }
-        let dt = sqrt_l * amp * dy + ne * self.ss_target.sqrt();
+        let dt = sqrt_l * amp * dy + ne * ss_target.sqrt();
         let w_norm = (w1
             .iter()
             .chain(w2.iter())
