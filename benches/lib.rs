@@ -45,7 +45,8 @@ fn after<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usi
     c
 }
 
-fn running<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>() -> Controller<F, RHO, N, M, L> {
+fn running<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+) -> Controller<F, RHO, N, M, L> {
     let c = after::<F, RHO, N, M, L>(L + RHO + 1 + M + 20);
     assert_eq!(c.phase(), Phase::Running);
     c
@@ -91,8 +92,20 @@ impl Naive {
         self.y = [y, self.y[0], self.y[1]];
         let (rho, n, m) = (2usize, 3usize, 3usize);
         let fact = |i: usize| (1..=i).map(|x| x as f64).product::<f64>();
-        let a = DMatrix::from_fn(n, n, |i, j| if j >= i { T.powi((j - i) as i32) / fact(j - i) } else { 0.0 });
-        let b = DVector::from_fn(n, |i, _| if i < rho { T.powi((rho - i) as i32) / fact(rho - i) } else { 0.0 });
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            if j >= i {
+                T.powi((j - i) as i32) / fact(j - i)
+            } else {
+                0.0
+            }
+        });
+        let b = DVector::from_fn(n, |i, _| {
+            if i < rho {
+                T.powi((rho - i) as i32) / fact(rho - i)
+            } else {
+                0.0
+            }
+        });
         let a_inv = a.clone().try_inverse().unwrap();
         let mut c = DMatrix::zeros(1, n);
         c[(0, 0)] = 1.0;
@@ -133,14 +146,28 @@ struct Leso {
 impl Leso {
     fn new() -> Self {
         let a = [[1.0, T, T * T / 2.0], [0.0, 1.0, T], [0.0, 0.0, 1.0]];
-        Self { a, b: [T * T / 2.0, T, 0.0], l: [0.9, 20.0, 150.0], z: [0.0; 3], b0: 2.0, k: [-20.0, -10.0] }
+        Self {
+            a,
+            b: [T * T / 2.0, T, 0.0],
+            l: [0.9, 20.0, 150.0],
+            z: [0.0; 3],
+            b0: 2.0,
+            k: [-20.0, -10.0],
+        }
     }
     fn step(&mut self, y: f64) -> f64 {
         let e = y - self.z[0];
-        let x = [self.z[0] + self.l[0] * e, self.z[1] + self.l[1] * e, self.z[2] + self.l[2] * e];
+        let x = [
+            self.z[0] + self.l[0] * e,
+            self.z[1] + self.l[1] * e,
+            self.z[2] + self.l[2] * e,
+        ];
         let u = (-x[2] + self.k[0] * x[0] + self.k[1] * x[1]) / self.b0;
         for i in 0..3 {
-            self.z[i] = self.a[i][0] * x[0] + self.a[i][1] * x[1] + self.a[i][2] * x[2] + self.b[i] * self.b0 * u;
+            self.z[i] = self.a[i][0] * x[0]
+                + self.a[i][1] * x[1]
+                + self.a[i][2] * x[2]
+                + self.b[i] * self.b0 * u;
         }
         u
     }
@@ -197,7 +224,12 @@ fn step_group(cr: &mut Criterion) {
         });
     }
     {
-        let mut n = Naive { y: [0.0; 3], u: [0.0; 3], beta: 2.0, k: [-20.0, -10.0] };
+        let mut n = Naive {
+            y: [0.0; 3],
+            u: [0.0; 3],
+            beta: 2.0,
+            k: [-20.0, -10.0],
+        };
         let mut i = 0usize;
         g.bench_function("naive_pinv_f64_r2_m3", |b| {
             b.iter(|| {
@@ -217,8 +249,8 @@ fn step_group(cr: &mut Criterion) {
         });
     }
     {
-        // Mid-excitation (sample 5 of 11) and the sample that completes the
-        // identification (sample l + ρ = 10).
+        // Mid-excitation (sample 5 of 12) and the sample that certifies β̂ and
+        // hands over (sample l + ρ + 1 = 11).
         let mid = after::<f64, 2, 3, 3, 8>(5);
         assert_eq!(mid.phase(), Phase::Exciting);
         let mut i = 0usize;
@@ -232,11 +264,11 @@ fn step_group(cr: &mut Criterion) {
                 BatchSize::SmallInput,
             )
         });
-        let before = after::<f64, 2, 3, 3, 8>(10);
+        let before = after::<f64, 2, 3, 3, 8>(11);
         assert_eq!(before.phase(), Phase::Exciting);
         let mut probe = before;
         probe.step(0.3);
-        assert_eq!(probe.phase(), Phase::Running, "sample 10 completes the identification");
+        assert_eq!(probe.phase(), Phase::Running, "sample 11 hands over");
         g.bench_function("handover_f64_r2_m3_l8", |b| {
             b.iter_batched(
                 || before,

@@ -86,7 +86,7 @@ impl<F: Real, const RHO: usize> Config<F, RHO> {
         }
         let pos = |x: F| x.is_finite() && x > F::zero();
         let res_ok = a.y_resolution.is_finite() && a.y_resolution >= F::zero();
-        let min_samples = (l + RHO + 1) as u64;
+        let min_samples = (l + RHO + 2) as u64;
         if !(pos(a.rank_tolerance)
             && a.rank_tolerance < F::one()
             && pos(a.max_error_bound)
@@ -158,6 +158,8 @@ enum State<F, const N: usize, const M: usize> {
         ident: Identification<F, N>,
         samples: u32,
         next_u: F,
+        /// All l rows are in; the next update certifies.
+        complete: bool,
     },
     Running(Reconstruction<F, N, M>),
     Refused(Refusal),
@@ -177,10 +179,11 @@ struct Pending<F> {
 /// window m ≥ ρ + 1, `L` = identification columns l ≥ 2ρ + 2. The paper's
 /// configuration is `Controller<f64, 2, 3, 3, 8>`.
 ///
-/// Timeline: samples 0 … e−1 apply the excitation, where e = l + ρ + 1 when
-/// no sample is rejected (l regression rows need l + ρ + 1 outputs); the
-/// identification completes in the update of sample e−1 and the first
-/// closed-loop input is u(e), reconstructed from the inputs actually applied
+/// Timeline (no rejected samples): the l regression rows need l + ρ + 1
+/// outputs, so the last row enters in the update of sample l + ρ; sample
+/// l + ρ + 1 still applies the excitation and its update certifies β̂ and
+/// folds the law (two samples share the work); the first closed-loop input
+/// is u(l + ρ + 2), reconstructed from the inputs actually applied
 /// (bumpless).
 #[derive(Clone, Copy, Debug)]
 pub struct Controller<F, const RHO: usize, const N: usize, const M: usize, const L: usize> {
@@ -235,6 +238,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
                 ident: Identification::new(),
                 samples: 0,
                 next_u,
+                complete: false,
             },
             certificate: None,
             pending: None,
@@ -340,10 +344,19 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// Clamps to the limits and the rate limit around the last applied u.
     #[inline(always)]
     fn limited(&self, u: F) -> F {
+        // `u` and `u_last` are finite here; plain comparisons (not the
+        // NaN-aware max/min) keep this path short.
         let lim = &self.config.limits;
-        let lo = lim.u_min.max(self.u_last - self.rate_step);
-        let hi = lim.u_max.min(self.u_last + self.rate_step);
-        u.max(lo).min(hi)
+        let (a, b) = (self.u_last - self.rate_step, self.u_last + self.rate_step);
+        let lo = if a > lim.u_min { a } else { lim.u_min };
+        let hi = if b < lim.u_max { b } else { lim.u_max };
+        if u < lo {
+            lo
+        } else if u > hi {
+            hi
+        } else {
+            u
+        }
     }
 
     #[inline(always)]
@@ -387,8 +400,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         let mut y = p.y;
         match &mut self.state {
             State::Exciting { ident, samples, .. } => {
-                let inputs = self.window.inputs_oldest_first::<N>();
-                ident.push(y, &inputs, usize::from(self.window.inputs) >= N);
+                if usize::from(ident.rows()) < L {
+                    let inputs = self.window.inputs_oldest_first::<N>();
+                    ident.push(y, &inputs, usize::from(self.window.inputs) >= N);
+                }
                 *samples = samples.saturating_add(1);
             }
             State::Running(r) => {
@@ -446,8 +461,14 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
                 ident,
                 samples,
                 next_u,
+                complete,
             } => {
-                if usize::from(ident.rows()) >= L {
+                // The sample that completes the l rows keeps exciting; the next
+                // one certifies and folds, so the two costs fall on two samples.
+                if usize::from(ident.rows()) >= L && !*complete {
+                    *complete = true;
+                    *next_u = self.source.next_sample(&self.config.excitation);
+                } else if *complete {
                     let (cert, refusal) =
                         ident.certify(self.model.inv_gamma0, &self.config.acceptance);
                     self.certificate = Some(cert);
@@ -482,6 +503,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
             ident: Identification::new(),
             samples: 0,
             next_u,
+            complete: false,
         };
     }
 

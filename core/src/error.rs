@@ -45,7 +45,7 @@ impl fmt::Display for ConfigError {
             Self::Excitation => "excitation parameters must be finite, > 0, and its range inside [u_min, u_max]",
             Self::SafeOutput => "fixed safe output must be finite and inside [u_min, u_max]",
             Self::BetaMin => "beta_min must be finite and > 0",
-            Self::Acceptance => "identification thresholds must be finite and > 0 (rank tolerance < 1, timeout >= l + rho + 1)",
+            Self::Acceptance => "identification thresholds must be finite and > 0 (rank tolerance < 1, timeout >= l + rho + 2)",
         })
     }
 }

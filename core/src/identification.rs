@@ -84,7 +84,20 @@ pub struct Certificate<F> {
 /// One Givens rotation zeroing `a` into the pivot `r`; returns (c, s).
 #[inline(always)]
 fn givens<F: Real>(r: &mut F, a: &mut F) -> (F, F) {
-    let h = r.hypot(*a);
+    // √(r² + a²) directly while the squares can neither overflow nor
+    // underflow (|x| in [2^-60, 2^60] for f32 and f64 alike); libm's scaled
+    // `hypot` otherwise.
+    let (lo, hi) = (
+        F::from_f64(8.673617379884035e-19),
+        F::from_f64(1.152921504606847e18),
+    );
+    let m = r.abs().max(a.abs());
+    let n = r.abs().min(a.abs());
+    let h = if m < hi && (n > lo || n == F::zero()) {
+        (*r * *r + *a * *a).sqrt()
+    } else {
+        r.hypot(*a)
+    };
     if h > F::zero() {
         let (c, s) = (*r / h, *a / h);
         *r = h;
@@ -281,7 +294,11 @@ impl<F: Real, const N: usize> Identification<F, N> {
             norms[0][c] = sa.sqrt();
             norms[1][c] = sb.sqrt();
         }
-        let ss_target = self.z1.iter().chain(self.z2.iter()).fold(self.ss_res, |s, &z| s + z * z);
+        let ss_target = self
+            .z1
+            .iter()
+            .chain(self.z2.iter())
+            .fold(self.ss_res, |s, &z| s + z * z);
         let independent = |d: F, n: F| d.abs() > acc.rank_tolerance * n && n > F::zero();
         let mut rank = 0u8;
         for i in 0..N {

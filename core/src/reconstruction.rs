@@ -87,13 +87,6 @@ pub(crate) struct Row<F, const M: usize> {
     pub(crate) c: F,
 }
 
-#[inline(always)]
-fn dot<F: Real, const M: usize>(a: &[F; M], b: &[F; M]) -> F {
-    a.iter()
-        .zip(b.iter())
-        .fold(F::zero(), |s, (x, y)| s + *x * *y)
-}
-
 /// The running estimator: β̂ and everything folded from it, plus the
 /// terms prepared for the next sample.
 #[derive(Clone, Copy, Debug)]
@@ -182,15 +175,20 @@ impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
         w: &Window<F, M>,
     ) {
         let y0 = w.y[0];
-        let mut d = [F::zero(); M];
-        for (di, yi) in d.iter_mut().zip(w.y.iter()) {
-            *di = *yi - y0;
+        // Column by column, so that the N + 1 independent accumulators
+        // advance together (vectorizable across rows).
+        let mut acc = [F::zero(); N];
+        acc[0] = y0;
+        let mut acc_u = self.law.s * y0 + self.law.c;
+        for t in 0..M {
+            let (dt, ut) = (w.y[t] - y0, w.u[t]);
+            for i in 0..N {
+                acc[i] = acc[i] + model.p_next[i][t] * dt + self.g[i][t] * ut;
+            }
+            acc_u = acc_u + self.law.wy[t] * dt + self.law.wu[t] * ut;
         }
-        for (i, pre) in self.pre_x.iter_mut().enumerate() {
-            let base = if i == 0 { y0 } else { F::zero() };
-            *pre = dot(&model.p_next[i], &d) + dot(&self.g[i], &w.u) + base;
-        }
-        self.pre_u = dot(&self.law.wy, &d) + dot(&self.law.wu, &w.u) + self.law.s * y0 + self.law.c;
+        self.pre_x = acc;
+        self.pre_u = acc_u;
         self.ready = usize::from(w.valid_run) + 1 >= M;
     }
 

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Deterministic instruction counts per `step` call, per phase, for the
+# paper's case 1 (rho = 2, m = 3, l = 8, f64): valgrind's callgrind dumps the
+# counters after every call of the probe function.
+#   bash scripts/instructions.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --example instructions
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+(cd "$dir" && valgrind --tool=callgrind --callgrind-out-file="$dir/cg.out" \
+    --collect-atstart=no --toggle-collect='instructions::ddfl_probe_step' --dump-after='instructions::ddfl_probe_step' \
+    "$OLDPWD/target/release/examples/instructions" 2>"$dir/valgrind.log")
+python3 - "$dir" <<'PY'
+import glob, os, re, statistics, sys
+d = sys.argv[1]
+phases = open(os.path.join(d, "instructions_phases.txt")).read().split()
+def part(f):
+    m = re.search(r"\.(\d+)$", f)
+    return int(m.group(1)) if m else 0
+counts = []
+for f in sorted(glob.glob(os.path.join(d, "cg.out.*")), key=part):
+    txt = open(f).read()
+    m = re.search(r"^summary:\s+(\d+)", txt, re.M) or re.search(r"^totals:\s+(\d+)", txt, re.M)
+    if m and part(f) > 0:
+        counts.append(int(m.group(1)))
+if len(counts) != len(phases):
+    sys.exit(f"got {len(counts)} dumps for {len(phases)} calls")
+print("| phase | calls | median instructions | max instructions |")
+print("|---|---|---|---|")
+for p in ["excitation", "handover", "running", "fault"]:
+    c = [n for n, q in zip(counts, phases) if q == p]
+    if c:
+        print(f"| {p} | {len(c)} | {int(statistics.median(c))} | {max(c)} |")
+print(f"| all | {len(counts)} | {int(statistics.median(counts))} | {max(counts)} |")
+PY
