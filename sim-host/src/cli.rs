@@ -53,6 +53,8 @@ pub enum Command {
         #[arg(long, default_value_t = 5)]
         seeds: u64,
     },
+    /// Fault injection on case 1 and f32 against f64 over the T sweep.
+    Reliability,
     /// Replay a logged CSV (columns t, y, u) through the core.
     Replay {
         /// The log.
@@ -97,6 +99,20 @@ pub fn run(cli: Cli) -> Result<()> {
             values,
             seeds,
         } => run_sweep(&file, over, &values, seeds, &cli.out),
+        Command::Reliability => {
+            let stage = Staging::new(&cli.out)?;
+            let faults = crate::reliability::run_faults();
+            let prec = crate::reliability::precision(5);
+            let json = serde_json::json!({"faults": faults, "precision": prec});
+            std::fs::write(
+                stage.path("reliability.json"),
+                serde_json::to_string_pretty(&json)?,
+            )?;
+            print!("{}", crate::reliability::tables(&faults, &prec));
+            let dir = stage.commit()?;
+            println!("wrote {}", dir.display());
+            Ok(())
+        }
         Command::Replay { log, controller } => {
             let spec = match controller {
                 Some(p) => Some(read_controller(&p)?),

@@ -61,6 +61,10 @@ pub struct StepReport {
     pub fault: Option<SampleFault>,
     /// Wall time of the controller call itself, ns.
     pub ns: u64,
+    /// The certificate's error bound on β̂, once identified or refused.
+    pub beta_error_bound: Option<f64>,
+    /// The refusal, if the identification was refused.
+    pub refusal: Option<Refusal>,
 }
 
 /// A sampled-data controller: one call per sample, given y(kT) (or `None`
@@ -369,6 +373,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
             beta_hat: self.ctl.beta_hat().map(Real::to_f64),
             fault: out.fault,
             ns,
+            beta_error_bound: self.ctl.certificate().map(|c| c.error_bound.to_f64()),
+            refusal: self.refusal(),
         }
     }
 

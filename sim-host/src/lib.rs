@@ -15,6 +15,7 @@ pub mod integrate;
 pub mod metrics;
 pub mod plant;
 pub mod plants;
+pub mod reliability;
 pub mod replay;
 pub mod report;
 pub mod reproduce;

@@ -74,6 +74,15 @@ pub struct Metrics {
     pub handover_t: f64,
     /// Whether any applied u was non-finite.
     pub u_non_finite: bool,
+    /// The certificate's error bound on β̂ (NaN without certificate).
+    pub beta_error_bound: f64,
+    /// The refusal reason, if identification was refused.
+    pub refusal: Option<String>,
+    /// Samples rejected or missed (a fault reported by the controller).
+    pub faulted_samples: usize,
+    /// Samples on which the controller applied its safe action after the
+    /// hand-over (recovering or refused).
+    pub safe_samples: usize,
     /// Step times per phase (ns).
     pub step_ns: std::collections::BTreeMap<&'static str, Timing>,
 }
@@ -102,6 +111,24 @@ impl Metrics {
             iae_y: r.iter().map(|x| x.truth.xi[0].abs()).sum::<f64>() * trace.t,
             u_non_finite: r.iter().any(|x| !x.rep.u.is_finite()),
             handover_t: f64::NAN,
+            beta_error_bound: r
+                .last()
+                .and_then(|x| x.rep.beta_error_bound)
+                .unwrap_or(f64::NAN),
+            refusal: r
+                .last()
+                .and_then(|x| x.rep.refusal)
+                .map(|x| format!("{x:?}")),
+            faulted_samples: r.iter().filter(|x| x.rep.fault.is_some()).count(),
+            safe_samples: r
+                .iter()
+                .filter(|x| {
+                    matches!(
+                        x.rep.phase,
+                        Some(PhaseTag::Recovering) | Some(PhaseTag::Refused)
+                    )
+                })
+                .count(),
             ..Default::default()
         };
         let mut xi_err = Vec::new();

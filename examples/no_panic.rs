@@ -1,0 +1,86 @@
+//! Link-time proof that the per-sample entry points cannot panic: each
+//! wrapper carries dtolnay's `#[no_panic]`, which makes the release build
+//! fail to link if the optimized code of the function (with everything it
+//! inlines from ddfl-core) contains a reachable panic. Checked in CI:
+//!
+//! `cargo build --profile nopanic --example no_panic`
+//!
+//! The `nopanic` profile is `release` with fat LTO and one codegen unit:
+//! LLVM can only prove a call cannot unwind when it sees the callee, and the
+//! core's generic code and libm live in other crates. In debug builds the
+//! attribute is off (overflow checks keep panic paths that release removes).
+use ddfl::core_ctl::{Config, Controller, Output};
+#[cfg(not(debug_assertions))]
+use no_panic::no_panic;
+
+macro_rules! wrappers {
+    ($($step:ident, $missed:ident, $output:ident, $update:ident, $command:ident: $f:ty, $rho:literal, $n:literal, $m:literal, $l:literal;)*) => {$(
+        #[cfg_attr(not(debug_assertions), no_panic)]
+        #[inline(never)]
+        fn $step(c: &mut Controller<$f, $rho, $n, $m, $l>, y: $f) -> Output<$f, $rho> {
+            c.step(y)
+        }
+        #[cfg_attr(not(debug_assertions), no_panic)]
+        #[inline(never)]
+        fn $missed(c: &mut Controller<$f, $rho, $n, $m, $l>) -> Output<$f, $rho> {
+            c.step_missed()
+        }
+        #[cfg_attr(not(debug_assertions), no_panic)]
+        #[inline(never)]
+        fn $output(c: &mut Controller<$f, $rho, $n, $m, $l>, y: $f) -> $f {
+            c.output(y)
+        }
+        #[cfg_attr(not(debug_assertions), no_panic)]
+        #[inline(never)]
+        fn $update(c: &mut Controller<$f, $rho, $n, $m, $l>) -> Output<$f, $rho> {
+            c.update()
+        }
+        #[cfg_attr(not(debug_assertions), no_panic)]
+        #[inline(never)]
+        fn $command(c: &Controller<$f, $rho, $n, $m, $l>, y: $f) -> $f {
+            c.command(y)
+        }
+    )*};
+}
+
+wrappers! {
+    step_f64_r2, missed_f64_r2, output_f64_r2, update_f64_r2, command_f64_r2: f64, 2, 3, 3, 8;
+    step_f32_r2, missed_f32_r2, output_f32_r2, update_f32_r2, command_f32_r2: f32, 2, 3, 3, 8;
+    step_f64_r1, missed_f64_r1, output_f64_r1, update_f64_r1, command_f64_r1: f64, 1, 2, 2, 4;
+    step_f32_r3, missed_f32_r3, output_f32_r3, update_f32_r3, command_f32_r3: f32, 3, 4, 4, 8;
+}
+
+fn main() {
+    let mut a = Controller::<f64, 2, 3, 3, 8>::new(Config::new(0.02, [-20.0, -10.0])).unwrap();
+    let mut b = Controller::<f32, 2, 3, 3, 8>::new(Config::new(0.02, [-20.0, -10.0])).unwrap();
+    let mut c = Controller::<f64, 1, 2, 2, 4>::new(Config::new(0.02, [-5.0])).unwrap();
+    let mut d =
+        Controller::<f32, 3, 4, 4, 8>::new(Config::new(0.01, [-24.0, -26.0, -9.0])).unwrap();
+    let mut s = 0.0f64;
+    for k in 0..100 {
+        let y = (k as f64 * 0.1).sin();
+        s += step_f64_r2(&mut a, y).u
+            + missed_f64_r2(&mut a).u
+            + output_f64_r2(&mut a, y)
+            + update_f64_r2(&mut a).u;
+        s += command_f64_r2(&a, y);
+        s += f64::from(
+            step_f32_r2(&mut b, y as f32).u
+                + missed_f32_r2(&mut b).u
+                + output_f32_r2(&mut b, y as f32),
+        );
+        s += f64::from(update_f32_r2(&mut b).u + command_f32_r2(&b, y as f32));
+        s += step_f64_r1(&mut c, y).u
+            + missed_f64_r1(&mut c).u
+            + output_f64_r1(&mut c, y)
+            + update_f64_r1(&mut c).u;
+        s += command_f64_r1(&c, y);
+        s += f64::from(
+            step_f32_r3(&mut d, y as f32).u
+                + missed_f32_r3(&mut d).u
+                + output_f32_r3(&mut d, y as f32),
+        );
+        s += f64::from(update_f32_r3(&mut d).u + command_f32_r3(&d, y as f32));
+    }
+    println!("no-panic entry points linked and ran; checksum {s:.6}");
+}
