@@ -3,7 +3,7 @@
 //! fail to link if the optimized code of the function (with everything it
 //! inlines from ddfl-core) contains a reachable panic. Checked in CI:
 //!
-//! `cargo build --profile nopanic --example no_panic`
+//! `cargo build --profile nopanic --features no-panic-proof --example no_panic`
 //!
 //! The `nopanic` profile is `release` with fat LTO and one codegen unit:
 //! LLVM can only prove a call cannot unwind when it sees the callee, and the

@@ -101,10 +101,11 @@ impl SplitMix64 {
         z ^ (z >> 31)
     }
 
-    /// A uniform number in (0, 1] with 53 random bits.
+    /// A uniform number in (0, 1] with 24 random bits (exact in f32 and f64).
     #[inline]
-    fn next_open01(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 1.0) * (1.0 / 9_007_199_254_740_992.0)
+    fn next_open01<F: Real>(&mut self) -> F {
+        let bits = (self.next_u64() >> 40) as u32; // 24 bits
+        F::from_f64(f64::from(bits) + 1.0) * F::from_f64(1.0 / 16_777_216.0)
     }
 }
 
@@ -132,17 +133,18 @@ impl<F: Real> ExcitationSource<F> {
         }
     }
 
-    /// A standard normal variate (Box–Muller, both values used).
+    /// A standard normal variate (Box–Muller in the scalar type, both values
+    /// used): one `ln`, one `sqrt` and one `sin_cos` per pair.
     fn normal(&mut self) -> F {
         if let Some(z) = self.spare.take() {
             return z;
         }
-        let u1 = self.rng.next_open01();
-        let u2 = self.rng.next_open01();
-        let r = libm::sqrt(-2.0 * libm::log(u1));
-        let (s, c) = libm::sincos(core::f64::consts::TAU * u2);
-        self.spare = Some(F::from_f64(r * s));
-        F::from_f64(r * c)
+        let u1: F = self.rng.next_open01();
+        let u2: F = self.rng.next_open01();
+        let r = (F::from_f64(-2.0) * u1.ln()).sqrt();
+        let (s, c) = (F::from_f64(core::f64::consts::TAU) * u2).sin_cos();
+        self.spare = Some(r * s);
+        r * c
     }
 
     /// The next sample of `shape`; always inside [`Excitation::range`].
