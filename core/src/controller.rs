@@ -469,18 +469,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
                     *complete = true;
                     *next_u = self.source.next_sample(&self.config.excitation);
                 } else if *complete {
-                    let (cert, refusal) =
-                        ident.certify(self.model.inv_gamma0, &self.config.acceptance);
-                    self.certificate = Some(cert);
-                    self.state = match refusal {
-                        Some(r) => State::Refused(r),
-                        None => {
-                            let (q, c) = law_coefficients(&self.config, cert.beta_hat);
-                            let mut rec = Reconstruction::new(&self.model, cert.beta_hat, &q, c);
-                            rec.prepare(&self.model, &self.window);
-                            State::Running(rec)
-                        }
-                    };
+                    self.hand_over();
                 } else if *samples >= self.config.acceptance.max_excitation_samples {
                     self.state = State::Refused(Refusal::ExcitationTimeout);
                 } else {
@@ -489,6 +478,29 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
             }
             State::Running(r) => r.prepare(&self.model, &self.window),
             State::Refused(_) => {}
+        }
+    }
+
+    /// Certifies β̂ and switches to running (or refused). Out of line and
+    /// cold: it runs once per window, and its temporaries stay off the stack
+    /// of the per-sample path.
+    #[cold]
+    #[inline(never)]
+    fn hand_over(&mut self) {
+        let State::Exciting { ident, .. } = &mut self.state else {
+            return;
+        };
+        let (cert, refusal) = ident.certify(self.model.inv_gamma0, &self.config.acceptance);
+        self.certificate = Some(cert);
+        if let Some(r) = refusal {
+            self.state = State::Refused(r);
+            return;
+        }
+        let (q, c) = law_coefficients(&self.config, cert.beta_hat);
+        self.state = State::Running(Reconstruction::empty());
+        if let State::Running(r) = &mut self.state {
+            r.init(&self.model, cert.beta_hat, &q, c);
+            r.prepare(&self.model, &self.window);
         }
     }
 
@@ -507,8 +519,11 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         };
     }
 
-    /// Back to the state right after construction (same seed): the same
-    /// inputs then give bit-identical outputs.
+    /// Back to the state right after construction (same seed), with the
+    /// configuration in force — gains and reference installed by
+    /// [`Controller::set_gains`] / [`Controller::set_reference`] are kept.
+    /// With the same configuration in force, the same inputs then give
+    /// bit-identical outputs.
     pub fn reset(&mut self) {
         let config = self.config;
         if let Ok(fresh) = Self::new(config) {

@@ -9,7 +9,8 @@ use crate::{ConfigError, Real};
 /// The shape of the excitation input. Amplitudes are in the units of `u`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Excitation<F> {
-    /// u = mean + clamp(σ·n, −bound, +bound), n ~ N(0, 1) (Box–Muller).
+    /// u = mean + clamp(σ·n, −bound, +bound), n ~ N(0, 1) (inverse CDF of a
+    /// 23-bit uniform).
     Gaussian {
         /// Offset (operating point) of the input.
         mean: F,
@@ -101,20 +102,80 @@ impl SplitMix64 {
         z ^ (z >> 31)
     }
 
-    /// A uniform number in (0, 1] with 24 random bits (exact in f32 and f64).
+    /// A uniform number (k + ½)/2²³ in (0, 1) from 23 random bits: exactly
+    /// representable in f32 (24 significant bits), and so is 1 − p, so the
+    /// tails of the quantile never see ln(0).
     #[inline]
     fn next_open01<F: Real>(&mut self) -> F {
-        let bits = (self.next_u64() >> 40) as u32; // 24 bits
-        F::from_f64(f64::from(bits) + 1.0) * F::from_f64(1.0 / 16_777_216.0)
+        let bits = (self.next_u64() >> 41) as u32; // 23 bits
+        (F::from_u32(bits) + F::from_f64(0.5)) * F::from_f64(1.0 / 8_388_608.0)
+    }
+}
+
+/// The standard normal quantile Φ⁻¹(p), p in (0, 1), by Acklam's rational
+/// approximations (relative error < 1.2e-9; below f32 resolution): one
+/// branch per region, one `ln` and one `sqrt` in the tails, no loop and no
+/// trigonometry.
+fn normal_quantile<F: Real>(p: F) -> F {
+    let c = F::from_f64;
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.38357751867269e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549732539343734,
+        4.374664141464968,
+        2.938163982698783,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-3,
+        3.224671290700398e-1,
+        2.445134137142996,
+        3.754408661907416,
+    ];
+    let p_low = c(0.02425);
+    let tail = |q: F| {
+        let num =
+            ((((c(C[0]) * q + c(C[1])) * q + c(C[2])) * q + c(C[3])) * q + c(C[4])) * q + c(C[5]);
+        let den = (((c(D[0]) * q + c(D[1])) * q + c(D[2])) * q + c(D[3])) * q + F::one();
+        num / den
+    };
+    if p < p_low {
+        tail((c(-2.0) * p.ln()).sqrt())
+    } else if p > F::one() - p_low {
+        -tail((c(-2.0) * (F::one() - p).ln()).sqrt())
+    } else {
+        let q = p - c(0.5);
+        let r = q * q;
+        let num = (((((c(A[0]) * r + c(A[1])) * r + c(A[2])) * r + c(A[3])) * r + c(A[4])) * r
+            + c(A[5]))
+            * q;
+        let den =
+            ((((c(B[0]) * r + c(B[1])) * r + c(B[2])) * r + c(B[3])) * r + c(B[4])) * r + F::one();
+        num / den
     }
 }
 
 /// The state of the excitation generator (the shape lives in the configuration).
 #[derive(Clone, Copy, Debug)]
 pub struct ExcitationSource<F> {
+    _scalar: core::marker::PhantomData<F>,
     rng: SplitMix64,
-    /// Box–Muller's second value, or the LFSR register and hold counter.
-    spare: Option<F>,
+    /// The PRBS register and hold counter.
     lfsr: u32,
     held: u16,
 }
@@ -126,29 +187,21 @@ impl<F: Real> ExcitationSource<F> {
         // A non-zero 31-bit LFSR state derived from the seed.
         let lfsr = ((rng.next_u64() >> 33) as u32 & 0x7FFF_FFFF) | 1;
         Self {
+            _scalar: core::marker::PhantomData,
             rng,
-            spare: None,
             lfsr,
             held: 0,
         }
     }
 
-    /// A standard normal variate (Box–Muller in the scalar type, both values
-    /// used): one `ln`, one `sqrt` and one `sin_cos` per pair.
+    /// A standard normal variate: the quantile of a 23-bit uniform
+    /// (|n| ≤ 5.3).
     fn normal(&mut self) -> F {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
-        let u1: F = self.rng.next_open01();
-        let u2: F = self.rng.next_open01();
-        let r = (F::from_f64(-2.0) * u1.ln()).sqrt();
-        let (s, c) = (F::from_f64(core::f64::consts::TAU) * u2).sin_cos();
-        self.spare = Some(r * s);
-        r * c
+        normal_quantile(self.rng.next_open01())
     }
 
     /// The next sample of `shape`; always inside [`Excitation::range`].
-    /// Fixed cost per call (at most one Box–Muller pair).
+    /// Fixed cost per call (at most one `ln` and one `sqrt`).
     pub fn next_sample(&mut self, shape: &Excitation<F>) -> F {
         match *shape {
             Excitation::Gaussian {

@@ -85,8 +85,8 @@ pub struct Certificate<F> {
 #[inline(always)]
 fn givens<F: Real>(r: &mut F, a: &mut F) -> (F, F) {
     // √(r² + a²) directly while the squares can neither overflow nor
-    // underflow (|x| in [2^-60, 2^60] for f32 and f64 alike); libm's scaled
-    // `hypot` otherwise.
+    // underflow (|x| in [2^-60, 2^60] for f32 and f64 alike); scaled
+    // otherwise.
     let (lo, hi) = (
         F::from_f64(8.673617379884035e-19),
         F::from_f64(1.152921504606847e18),
@@ -95,8 +95,13 @@ fn givens<F: Real>(r: &mut F, a: &mut F) -> (F, F) {
     let n = r.abs().min(a.abs());
     let h = if m < hi && (n > lo || n == F::zero()) {
         (*r * *r + *a * *a).sqrt()
+    } else if m > F::zero() {
+        // Scaled: n/m ≤ 1, so nothing overflows (and no f64 inside, unlike
+        // libm's hypotf).
+        let q = n / m;
+        m * (F::one() + q * q).sqrt()
     } else {
-        r.hypot(*a)
+        F::zero()
     };
     if h > F::zero() {
         let (c, s) = (*r / h, *a / h);
@@ -118,31 +123,21 @@ fn rotate<'a, F: Real>(c: F, s: F, pairs: impl Iterator<Item = (&'a mut F, &'a m
     }
 }
 
-/// Inverse of an upper-triangular matrix with non-zero diagonal.
-fn upper_inverse<F: Real, const N: usize>(r: &[[F; N]; N]) -> [[F; N]; N] {
-    let mut inv = [[F::zero(); N]; N];
+/// Inverts an upper-triangular matrix with non-zero diagonal in place
+/// (LAPACK's trti2: column j of the inverse from the already inverted
+/// leading block and the original column j).
+fn invert_upper_in_place<F: Real, const N: usize>(r: &mut [[F; N]; N]) {
     for j in 0..N {
-        for i in (0..=j).rev() {
-            let mut s = if i == j { F::one() } else { F::zero() };
-            for k in (i + 1)..=j {
-                s = s - r[i][k] * inv[k][j];
+        r[j][j] = F::one() / r[j][j];
+        let ajj = -r[j][j];
+        for i in 0..j {
+            let mut s = F::zero();
+            for k in i..j {
+                s = s + r[i][k] * r[k][j];
             }
-            inv[i][j] = s / r[i][i];
+            r[i][j] = s * ajj;
         }
     }
-    inv
-}
-
-fn mat_mul<F: Real, const N: usize>(a: &[[F; N]; N], b: &[[F; N]; N]) -> [[F; N]; N] {
-    let mut out = [[F::zero(); N]; N];
-    for (o, ar) in out.iter_mut().zip(a.iter()) {
-        for (k, &x) in ar.iter().enumerate() {
-            for (oj, bk) in o.iter_mut().zip(b[k].iter()) {
-                *oj = *oj + x * *bk;
-            }
-        }
-    }
-    out
 }
 
 /// x = R⁻¹b for upper-triangular R with non-zero diagonal.
@@ -258,6 +253,48 @@ impl<F: Real, const N: usize> Identification<F, N> {
         self.rows = self.rows.saturating_add(1);
     }
 
+    /// ‖R̃‖_F·‖R̃⁻¹‖_F of the column-equilibrated factor R̃ = R·diag(1/‖col‖),
+    /// in place (R is overwritten):
+    /// [[A, B], [0, C]]⁻¹ = [[A⁻¹, −A⁻¹BC⁻¹], [0, C⁻¹]].
+    fn equilibrated_condition(&mut self, norms: &[[F; N]; 2]) -> F {
+        for row in self.r11.iter_mut() {
+            for (x, n) in row.iter_mut().zip(norms[0].iter()) {
+                *x = *x / *n;
+            }
+        }
+        for (rb, rc) in self.r12.iter_mut().zip(self.r22.iter_mut()) {
+            for ((x, y), n) in rb.iter_mut().zip(rc.iter_mut()).zip(norms[1].iter()) {
+                *x = *x / *n;
+                *y = *y / *n;
+            }
+        }
+        let norm_r = frob2(&self.r11) + frob2(&self.r12) + frob2(&self.r22);
+        invert_upper_in_place(&mut self.r22);
+        // B ← B·C⁻¹, row by row (descending j reads only b[0..=j]).
+        for b in self.r12.iter_mut() {
+            for j in (0..N).rev() {
+                let mut s = F::zero();
+                for k in 0..j + 1 {
+                    s = s + b[k] * self.r22[k][j];
+                }
+                b[j] = s;
+            }
+        }
+        // B ← A⁻¹·B, column by column by back substitution.
+        for c in 0..N {
+            for i in (0..N).rev() {
+                let mut s = self.r12[i][c];
+                for k in (i + 1)..N {
+                    s = s - self.r11[i][k] * self.r12[k][c];
+                }
+                self.r12[i][c] = s / self.r11[i][i];
+            }
+        }
+        invert_upper_in_place(&mut self.r11);
+        let norm_ri = frob2(&self.r11) + frob2(&self.r12) + frob2(&self.r22);
+        (norm_r * norm_ri).sqrt()
+    }
+
     /// Solves R·[x₁; x₂] = [b₁; b₂] by block back substitution (pivots
     /// non-zero: called only after the rank test).
     fn solve(&self, b1: &[F; N], b2: &[F; N]) -> ([F; N], [F; N]) {
@@ -276,11 +313,17 @@ impl<F: Real, const N: usize> Identification<F, N> {
     /// The certificate of the rows so far, and the refusal if the data do
     /// not support a β̂ (`inv_gamma0` = ρ!/T^ρ).
     ///
-    /// Fixed cost: two N×N triangular inversions and two N×N products.
-    /// Divides only by pivots that passed the rank test.
-    pub fn certify(&self, inv_gamma0: F, acc: &Acceptance<F>) -> (Certificate<F>, Option<Refusal>) {
+    /// Fixed cost: two N×N triangular inversions and two N×N products,
+    /// computed in place on the factor (which is consumed: the regression
+    /// cannot take more rows afterwards), so no N×N temporaries are on the
+    /// stack. Divides only by pivots that passed the rank test.
+    pub fn certify(
+        &mut self,
+        inv_gamma0: F,
+        acc: &Acceptance<F>,
+    ) -> (Certificate<F>, Option<Refusal>) {
         let eps = F::epsilon();
-        let rows = F::from_f64(f64::from(self.rows.max(1)));
+        let rows = F::from_u32(u32::from(self.rows.max(1)));
         // Rotations preserve column norms: ‖𝒵₀ column c‖ = ‖R column c‖, and
         // ‖target‖² = ‖z‖² + Σ residual².
         let mut norms = [[F::zero(); N]; 2];
@@ -326,28 +369,6 @@ impl<F: Real, const N: usize> Identification<F, N> {
         if rank < columns {
             return (cert, Some(Refusal::RankDeficient { rank, columns }));
         }
-        // Column-equilibrated blocks R̃ = R·diag(1/‖col‖).
-        let mut a = self.r11;
-        let mut b = self.r12;
-        let mut c = self.r22;
-        for row in a.iter_mut() {
-            for (x, n) in row.iter_mut().zip(norms[0].iter()) {
-                *x = *x / *n;
-            }
-        }
-        for (rb, rc) in b.iter_mut().zip(c.iter_mut()) {
-            for ((x, y), n) in rb.iter_mut().zip(rc.iter_mut()).zip(norms[1].iter()) {
-                *x = *x / *n;
-                *y = *y / *n;
-            }
-        }
-        // [[A, B], [0, C]]⁻¹ = [[A⁻¹, −A⁻¹BC⁻¹], [0, C⁻¹]].
-        let ai = upper_inverse(&a);
-        let ci = upper_inverse(&c);
-        let x = mat_mul(&mat_mul(&ai, &b), &ci);
-        let norm_r = (frob2(&a) + frob2(&b) + frob2(&c)).sqrt();
-        let norm_ri = (frob2(&ai) + frob2(&x) + frob2(&ci)).sqrt();
-        let condition = norm_r * norm_ri;
         // θ by back substitution, and w = R⁻¹·e_last (for the residual term).
         let (t1, t2) = self.solve(&self.z1, &self.z2);
         let mut e_last = [F::zero(); N];
@@ -381,6 +402,7 @@ impl<F: Real, const N: usize> Identification<F, N> {
         .sqrt();
         let residual_term = w_norm * da_f2.sqrt() * self.ss_res.sqrt();
         let error_bound = (dt + sum_dtheta + residual_term) / self.z2[N - 1].abs();
+        let condition = self.equilibrated_condition(&norms);
         cert.condition = condition;
         cert.error_bound = error_bound;
         cert.beta_hat = beta_hat;

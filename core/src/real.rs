@@ -12,6 +12,9 @@ pub trait Real:
     fn from_f64(x: f64) -> Self;
     /// Widens to `f64` (exact).
     fn to_f64(self) -> f64;
+    /// Converts an integer (exact below 2^24 in f32), without going through
+    /// `f64` (software arithmetic on a single-precision FPU).
+    fn from_u32(x: u32) -> Self;
 }
 
 impl Real for f32 {
@@ -23,6 +26,10 @@ impl Real for f32 {
     fn to_f64(self) -> f64 {
         self as f64
     }
+    #[inline(always)]
+    fn from_u32(x: u32) -> Self {
+        x as f32
+    }
 }
 
 impl Real for f64 {
@@ -33,5 +40,9 @@ impl Real for f64 {
     #[inline(always)]
     fn to_f64(self) -> f64 {
         self
+    }
+    #[inline(always)]
+    fn from_u32(x: u32) -> Self {
+        f64::from(x)
     }
 }

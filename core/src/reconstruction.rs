@@ -44,8 +44,12 @@ impl<F: Real, const M: usize> Window<F, M> {
     #[inline(always)]
     pub(crate) fn push(&mut self, y: Option<F>, u: F) {
         let keep = self.y[0];
-        self.y.copy_within(0..M - 1, 1);
-        self.u.copy_within(0..M - 1, 1);
+        // Shift by one; explicit loops (not copy_within) so that no bounds
+        // check survives at any optimization level.
+        for i in (1..M).rev() {
+            self.y[i] = self.y[i - 1];
+            self.u[i] = self.u[i - 1];
+        }
         self.u[0] = u;
         self.inputs = self.inputs.saturating_add(1);
         match y {
@@ -104,37 +108,42 @@ pub struct Reconstruction<F, const N: usize, const M: usize> {
 }
 
 impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
+    /// An unfolded estimator (all zeros, not ready); see [`Self::init`].
+    pub(crate) fn empty() -> Self {
+        let z = F::zero();
+        Self {
+            beta_hat: z,
+            g: [[z; M]; N],
+            law: Row {
+                dy: z,
+                wy: [z; M],
+                s: z,
+                wu: [z; M],
+                c: z,
+            },
+            pre_x: [z; N],
+            pre_u: z,
+            ready: false,
+        }
+    }
+
     /// Folds β̂ into the estimator and the law `q·x̄̂ + c` (`q` over the
-    /// extended state, `c` constant). Cost O(N·M), at hand-over and when the
-    /// gains or the reference change.
-    pub(crate) fn new<const RHO: usize>(
+    /// extended state, `c` constant), in place. Cost O(N·M), at hand-over.
+    pub(crate) fn init<const RHO: usize>(
+        &mut self,
         model: &Model<F, RHO, N, M>,
         beta_hat: F,
         q: &[F; N],
         c: F,
-    ) -> Self {
-        let mut g = model.pm;
-        for row in g.iter_mut() {
-            for x in row.iter_mut() {
-                *x = *x * beta_hat;
+    ) {
+        self.beta_hat = beta_hat;
+        for (gr, pr) in self.g.iter_mut().zip(model.pm.iter()) {
+            for (x, p) in gr.iter_mut().zip(pr.iter()) {
+                *x = *p * beta_hat;
             }
         }
-        let mut r = Self {
-            beta_hat,
-            g,
-            law: Row {
-                dy: F::zero(),
-                wy: [F::zero(); M],
-                s: F::zero(),
-                wu: [F::zero(); M],
-                c: F::zero(),
-            },
-            pre_x: [F::zero(); N],
-            pre_u: F::zero(),
-            ready: false,
-        };
-        r.fold_law(model, q, c);
-        r
+        self.fold_law(model, q, c);
+        self.ready = false;
     }
 
     /// Re-folds the law `value = q·x̄̂ + c` (O(N·M)).
@@ -144,13 +153,12 @@ impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
         q: &[F; N],
         c: F,
     ) {
-        let mut law = Row {
-            dy: F::zero(),
-            wy: [F::zero(); M],
-            s: q[0],
-            wu: [F::zero(); M],
-            c,
-        };
+        let law = &mut self.law;
+        law.dy = F::zero();
+        law.wy = [F::zero(); M];
+        law.s = q[0];
+        law.wu = [F::zero(); M];
+        law.c = c;
         for (i, &qi) in q.iter().enumerate() {
             law.dy = law.dy + qi * model.p0[i];
             for ((wy, wu), (p, g)) in law
@@ -163,7 +171,6 @@ impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
                 *wu = *wu + qi * *g;
             }
         }
-        self.law = law;
     }
 
     /// Prepares the next sample's terms from the window after this sample.

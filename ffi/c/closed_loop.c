@@ -1,0 +1,161 @@
+/* C test of the ddfl ABI: struct layouts against Rust's, error codes, and
+ * closed loops on small discrete plants. Exit code 0 and "ok" when all pass.
+ * Built and run by tests/c_abi.rs of the main workspace. */
+#include "ddfl.h"
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+static int failures = 0;
+#define CHECK(cond, ...)                                                       \
+    do {                                                                       \
+        if (!(cond)) {                                                         \
+            failures++;                                                        \
+            printf("FAIL %s:%d: ", __FILE__, __LINE__);                        \
+            printf(__VA_ARGS__);                                               \
+            printf("\n");                                                      \
+        }                                                                      \
+    } while (0)
+
+static void layout(void) {
+    const size_t c[12] = {
+        sizeof(ddfl_config_f32), offsetof(ddfl_config_f32, seed), offsetof(ddfl_config_f32, max_excitation_samples),
+        sizeof(ddfl_config_f64), offsetof(ddfl_config_f64, seed), offsetof(ddfl_config_f64, max_excitation_samples),
+        sizeof(ddfl_status_f32), offsetof(ddfl_status_f32, beta_hat), offsetof(ddfl_status_f32, anomaly_latched),
+        sizeof(ddfl_status_f64), offsetof(ddfl_status_f64, beta_hat), offsetof(ddfl_status_f64, anomaly_latched),
+    };
+    for (uint32_t i = 0; i < 12; i++)
+        CHECK(c[i] == ddfl_abi_layout(i), "layout entry %u: C %zu, Rust %zu", i, c[i], ddfl_abi_layout(i));
+    CHECK(ddfl_f32_r1_size() <= sizeof(ddfl_f32_r1), "f32_r1 storage");
+    CHECK(ddfl_f32_r2_size() <= sizeof(ddfl_f32_r2), "f32_r2 storage");
+    CHECK(ddfl_f32_r3_size() <= sizeof(ddfl_f32_r3), "f32_r3 storage");
+    CHECK(ddfl_f64_r1_size() <= sizeof(ddfl_f64_r1), "f64_r1 storage");
+    CHECK(ddfl_f64_r2_size() <= sizeof(ddfl_f64_r2), "f64_r2 storage");
+    CHECK(ddfl_f64_r3_size() <= sizeof(ddfl_f64_r3), "f64_r3 storage");
+}
+
+static void errors(void) {
+    ddfl_config_f32 cfg;
+    ddfl_f32_r2 c;
+    float u;
+    CHECK(ddfl_f32_config_default(&cfg, 0.01f) == DDFL_OK, "default");
+    CHECK(ddfl_f32_r2_init(NULL, &cfg) == DDFL_E_NULL, "null storage");
+    CHECK(ddfl_f32_r2_init(&c, NULL) == DDFL_E_NULL, "null config");
+    memset(&c, 0, sizeof c);
+    CHECK(ddfl_f32_r2_step(&c, 0.0f, &u) == DDFL_E_UNINIT, "uninitialized storage");
+    static _Alignas(8) unsigned char buf[sizeof(ddfl_f32_r2) + 8];
+    CHECK(ddfl_f32_r2_init((ddfl_f32_r2 *)(buf + 1), &cfg) == DDFL_E_ALIGN, "misaligned storage");
+    ddfl_config_f32 bad = cfg;
+    bad.sample_period = 0.0f;
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_SAMPLE_PERIOD, "T = 0");
+    bad = cfg;
+    bad.u_min = 1.0f;
+    bad.u_max = 1.0f;
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_ACTUATOR_LIMITS, "u_min = u_max");
+    bad = cfg;
+    bad.safe_mode = 7;
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_FIELD, "safe_mode = 7");
+    bad = cfg;
+    bad.gains[1] = NAN;
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_GAINS, "NaN gain");
+    bad = cfg;
+    bad.beta_min = 0.0f;
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_BETA_MIN, "beta_min = 0");
+    bad = cfg;
+    bad.u_min = -2.0f;
+    bad.u_max = 2.0f; /* the default excitation spans +-4 */
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_EXCITATION, "excitation outside limits");
+}
+
+/* x1' = x2, x2' = -sin(x1) + 0.5 + 2 u, integrated by 50 Euler substeps. */
+static void plant2(double x[2], double u, double t) {
+    double h = t / 50.0;
+    for (int i = 0; i < 50; i++) {
+        double a = -sin(x[0]) + 0.5 + 2.0 * u;
+        x[0] += h * x[1];
+        x[1] += h * a;
+    }
+}
+
+static float run_f32_r2(ddfl_f32_r2 *c, float *us, int n, float ref) {
+    double x[2] = {0.5, 0.0};
+    for (int k = 0; k < n; k++) {
+        float u;
+        int32_t e = (k == 250) ? ddfl_f32_r2_step(c, NAN, &u) : ddfl_f32_r2_step(c, (float)x[0], &u);
+        CHECK(e == DDFL_OK, "step %d: %d", k, e);
+        CHECK(isfinite(u) && fabsf(u) <= 20.0f, "u(%d) = %g", k, u);
+        if (k == 250) {
+            ddfl_status_f32 s;
+            ddfl_f32_r2_status(c, &s);
+            CHECK(s.fault == 1 && s.rejected == 1, "NaN rejected: fault %d rejected %u", s.fault, s.rejected);
+        }
+        if (k == 400) {
+            const float fast[2] = {-40.0f, -14.0f};
+            CHECK(ddfl_f32_r2_set_gains(c, fast) == DDFL_OK, "set_gains");
+            const float r[3] = {ref, 0.0f, 0.0f};
+            CHECK(ddfl_f32_r2_set_reference(c, r) == DDFL_OK, "set_reference");
+        }
+        us[k] = u;
+        plant2(x, u, 0.02);
+    }
+    return (float)x[0];
+}
+
+static void closed_loop_f32_r2(void) {
+    /* The paper's T = 0.02 s: in f32 the certificate refuses shorter
+     * periods for some excitation seeds (see the README's f32/f64 table). */
+    ddfl_config_f32 cfg;
+    ddfl_f32_config_default(&cfg, 0.02f);
+    cfg.gains[0] = -20.0f;
+    cfg.gains[1] = -10.0f;
+    cfg.u_min = -20.0f;
+    cfg.u_max = 20.0f;
+    static ddfl_f32_r2 c;
+    CHECK(ddfl_f32_r2_init(&c, &cfg) == DDFL_OK, "init");
+    static float a[800], b[800];
+    float y = run_f32_r2(&c, a, 800, 0.1f);
+    ddfl_status_f32 s;
+    ddfl_f32_r2_status(&c, &s);
+    CHECK(s.phase == DDFL_PHASE_RUNNING, "phase %d (refusal %d)", s.phase, s.refusal);
+    CHECK(fabsf(s.beta_hat - 2.0f) < 0.05f, "beta_hat %g", s.beta_hat);
+    CHECK(fabsf(y - 0.1f) < 0.01f, "y(16 s) = %g, reference 0.1", y);
+    printf("f32_r2: beta_hat %.5f, y(16 s) %.5f (ref 0.1), rejected %u\n", s.beta_hat, y, s.rejected);
+    /* reset() keeps the law in force: restore the initial one, reset, and
+     * the same inputs give bit-identical outputs. */
+    const float k0[2] = {-20.0f, -10.0f};
+    const float r0[3] = {0.0f, 0.0f, 0.0f};
+    CHECK(ddfl_f32_r2_set_gains(&c, k0) == DDFL_OK && ddfl_f32_r2_set_reference(&c, r0) == DDFL_OK, "restore");
+    CHECK(ddfl_f32_r2_reset(&c) == DDFL_OK, "reset");
+    run_f32_r2(&c, b, 800, 0.1f);
+    CHECK(memcmp(a, b, sizeof a) == 0, "reset is not bit-identical");
+}
+
+static void closed_loop_f64_r1(void) {
+    /* x' = sin(x) + 0.3 + 1.5 u (open-loop unstable), T = 0.01. */
+    ddfl_config_f64 cfg;
+    ddfl_f64_config_default(&cfg, 0.01);
+    cfg.gains[0] = -5.0;
+    cfg.beta_sign = 1;
+    static ddfl_f64_r1 c;
+    CHECK(ddfl_f64_r1_init(&c, &cfg) == DDFL_OK, "init f64_r1");
+    double x = 0.8;
+    for (int k = 0; k < 600; k++) {
+        double u;
+        CHECK(ddfl_f64_r1_step(&c, x, &u) == DDFL_OK && isfinite(u), "step");
+        for (int i = 0; i < 50; i++) x += 0.01 / 50 * (sin(x) + 0.3 + 1.5 * u);
+    }
+    ddfl_status_f64 s;
+    ddfl_f64_r1_status(&c, &s);
+    CHECK(s.phase == DDFL_PHASE_RUNNING && fabs(x) < 1e-3, "f64_r1: phase %d x %g", s.phase, x);
+    CHECK(fabs(s.beta_hat - 1.5) < 0.05, "f64_r1 beta_hat %g", s.beta_hat);
+    printf("f64_r1: beta_hat %.5f, x(6 s) %.2e\n", s.beta_hat, x);
+}
+
+int main(void) {
+    layout();
+    errors();
+    closed_loop_f32_r2();
+    closed_loop_f64_r1();
+    if (failures == 0) printf("ok\n");
+    return failures == 0 ? 0 : 1;
+}

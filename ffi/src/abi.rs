@@ -1,0 +1,659 @@
+//! The `extern "C"` functions and `repr(C)` types of `include/ddfl.h`.
+
+use core::mem::{align_of, size_of};
+use ddfl_core::{
+    Config, ConfigError, Controller, Excitation, Gains, Limits, Output, Phase, Real, Reference,
+    Refusal, SafeAction, SampleFault, Sign,
+};
+
+/// Success.
+pub const DDFL_OK: i32 = 0;
+/// A pointer argument was NULL.
+pub const DDFL_E_NULL: i32 = -1;
+/// The storage is not aligned to 8 bytes.
+pub const DDFL_E_ALIGN: i32 = -2;
+/// The storage was not initialized by `ddfl_*_init`.
+pub const DDFL_E_UNINIT: i32 = -3;
+/// An enumeration field of the configuration (safe_mode, excitation_kind,
+/// beta_sign) has an unknown value.
+pub const DDFL_E_FIELD: i32 = -4;
+
+/// The error code of a configuration error (−10 … −19).
+pub fn config_error_code(e: ConfigError) -> i32 {
+    -10 - match e {
+        ConfigError::SamplePeriod => 0,
+        ConfigError::Gains => 1,
+        ConfigError::Poles => 2,
+        ConfigError::Reference => 3,
+        ConfigError::ActuatorLimits => 4,
+        ConfigError::OutputBounds => 5,
+        ConfigError::Excitation => 6,
+        ConfigError::SafeOutput => 7,
+        ConfigError::BetaMin => 8,
+        ConfigError::Acceptance => 9,
+    }
+}
+
+/// `ddfl_config_f32` / `ddfl_config_f64`: everything a controller is built
+/// from. Fill it with `ddfl_*_config_default`, then set the fields.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DdflConfig<F> {
+    /// T in seconds.
+    pub sample_period: F,
+    /// K (the first ρ entries are used).
+    pub gains: [F; 3],
+    /// y_ref, its first ρ−1 derivatives, then y_ref^(ρ) at index ρ.
+    pub reference: [F; 4],
+    /// Actuator limits (±INFINITY for none).
+    pub u_min: F,
+    /// Actuator limits.
+    pub u_max: F,
+    /// Rate limit (units/s); ≤ 0 for none.
+    pub rate_limit: F,
+    /// The input before the first sample.
+    pub u_initial: F,
+    /// Plausibility bounds on y (±INFINITY for none).
+    pub y_min: F,
+    /// Plausibility bounds on y.
+    pub y_max: F,
+    /// The fixed safe output (safe_mode = 1).
+    pub safe_u: F,
+    /// 0: hold the last u; 1: apply safe_u.
+    pub safe_mode: i32,
+    /// 0: Gaussian; 1: PRBS.
+    pub excitation_kind: i32,
+    /// Excitation offset.
+    pub excitation_mean: F,
+    /// σ (Gaussian) or amplitude (PRBS).
+    pub excitation_amplitude: F,
+    /// Clip half-width of the Gaussian.
+    pub excitation_bound: F,
+    /// Samples per PRBS bit.
+    pub prbs_hold: u32,
+    /// Excitation seed.
+    pub seed: u64,
+    /// Minimum |β̂|.
+    pub beta_min: F,
+    /// −1, 0 (unknown) or +1.
+    pub beta_sign: i32,
+    /// Maximum accepted error bound of β̂.
+    pub max_error_bound: F,
+    /// Excitation timeout in samples.
+    pub max_excitation_samples: u32,
+}
+
+/// `ddfl_status_f32` / `ddfl_status_f64`: the latest sample's result.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DdflStatus<F> {
+    /// The applied u.
+    pub u: F,
+    /// 0 exciting, 1 running, 2 recovering, 3 refused.
+    pub phase: i32,
+    /// 0 none, 1 rank deficient, 2 ill-conditioned, 3 not finite, 4 |β̂| too
+    /// small, 5 wrong sign, 6 excitation timeout.
+    pub refusal: i32,
+    /// Fault of the latest sample: 0 none, 1 non-finite, 2 implausible,
+    /// 3 missed, 4 anomaly.
+    pub fault: i32,
+    /// 1 if xi_hat and alpha_hat are valid.
+    pub has_estimate: i32,
+    /// ξ̂ (first ρ entries).
+    pub xi_hat: [F; 3],
+    /// α̂.
+    pub alpha_hat: F,
+    /// β̂ (NaN until identified).
+    pub beta_hat: F,
+    /// Counters.
+    pub rejected: u32,
+    /// Counters.
+    pub missed: u32,
+    /// Counters.
+    pub anomalies: u32,
+    /// Counters.
+    pub saturated: u32,
+    /// 1 if an anomaly has been latched.
+    pub anomaly_latched: i32,
+}
+
+const MAGIC: u32 = 0xDDF1_C0DE;
+
+/// What lives in the caller's storage.
+#[repr(C)]
+pub struct Slot<F, const RHO: usize, const N: usize, const M: usize, const L: usize> {
+    magic: u32,
+    last: Option<Output<F, RHO>>,
+    ctl: Controller<F, RHO, N, M, L>,
+}
+
+fn f<F: Real>(x: f64) -> F {
+    F::from_f64(x)
+}
+
+/// The defaults of `Config::new` in C form (gains and reference zero).
+pub fn default_config<F: Real>(t: F) -> DdflConfig<F> {
+    let c = Config::<F, 1>::new(t, [F::zero()]);
+    DdflConfig {
+        sample_period: t,
+        gains: [F::zero(); 3],
+        reference: [F::zero(); 4],
+        u_min: F::neg_infinity(),
+        u_max: F::infinity(),
+        rate_limit: F::zero(),
+        u_initial: F::zero(),
+        y_min: F::neg_infinity(),
+        y_max: F::infinity(),
+        safe_u: F::zero(),
+        safe_mode: 0,
+        excitation_kind: 0,
+        excitation_mean: F::zero(),
+        excitation_amplitude: F::one(),
+        excitation_bound: f(4.0),
+        prbs_hold: 1,
+        seed: 1,
+        beta_min: c.acceptance.beta_min,
+        beta_sign: 0,
+        max_error_bound: c.acceptance.max_error_bound,
+        max_excitation_samples: c.acceptance.max_excitation_samples,
+    }
+}
+
+/// Converts and validates a C configuration.
+pub fn to_config<F: Real, const RHO: usize>(c: &DdflConfig<F>) -> Result<Config<F, RHO>, i32> {
+    let mut k = [F::zero(); RHO];
+    k.copy_from_slice(&c.gains[..RHO]);
+    let mut cfg = Config::<F, RHO>::new(c.sample_period, k);
+    let mut xi = [F::zero(); RHO];
+    xi.copy_from_slice(&c.reference[..RHO]);
+    cfg.reference = Reference {
+        xi,
+        feedforward: c.reference[RHO],
+    };
+    cfg.limits = Limits {
+        u_min: c.u_min,
+        u_max: c.u_max,
+        rate: if c.rate_limit.is_nan() || c.rate_limit > F::zero() {
+            Some(c.rate_limit)
+        } else {
+            None
+        },
+        u_initial: c.u_initial,
+    };
+    cfg.y_min = c.y_min;
+    cfg.y_max = c.y_max;
+    cfg.safe = match c.safe_mode {
+        0 => SafeAction::Hold,
+        1 => SafeAction::Fixed(c.safe_u),
+        _ => return Err(DDFL_E_FIELD),
+    };
+    cfg.excitation = match c.excitation_kind {
+        0 => Excitation::Gaussian {
+            mean: c.excitation_mean,
+            std_dev: c.excitation_amplitude,
+            bound: c.excitation_bound,
+        },
+        1 => Excitation::Prbs {
+            mean: c.excitation_mean,
+            amplitude: c.excitation_amplitude,
+            hold: u16::try_from(c.prbs_hold).map_err(|_| DDFL_E_FIELD)?,
+        },
+        _ => return Err(DDFL_E_FIELD),
+    };
+    cfg.seed = c.seed;
+    cfg.acceptance.beta_min = c.beta_min;
+    cfg.acceptance.beta_sign = match c.beta_sign {
+        0 => None,
+        1 => Some(Sign::Positive),
+        -1 => Some(Sign::Negative),
+        _ => return Err(DDFL_E_FIELD),
+    };
+    cfg.acceptance.max_error_bound = c.max_error_bound;
+    cfg.acceptance.max_excitation_samples = c.max_excitation_samples;
+    Ok(cfg)
+}
+
+fn status<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+    s: &Slot<F, RHO, N, M, L>,
+) -> DdflStatus<F> {
+    let c = &s.ctl;
+    let d = c.diagnostics();
+    let (phase, refusal) = match c.phase() {
+        Phase::Exciting => (0, 0),
+        Phase::Running => (1, 0),
+        Phase::Recovering => (2, 0),
+        Phase::Refused(r) => (
+            3,
+            match r {
+                Refusal::RankDeficient { .. } => 1,
+                Refusal::IllConditioned => 2,
+                Refusal::NotFinite => 3,
+                Refusal::BetaTooSmall => 4,
+                Refusal::SignMismatch => 5,
+                Refusal::ExcitationTimeout => 6,
+            },
+        ),
+    };
+    let mut st = DdflStatus {
+        u: c.last_input(),
+        phase,
+        refusal,
+        fault: 0,
+        has_estimate: 0,
+        xi_hat: [F::zero(); 3],
+        alpha_hat: F::zero(),
+        beta_hat: c.beta_hat().unwrap_or(F::nan()),
+        rejected: d.rejected,
+        missed: d.missed,
+        anomalies: d.anomalies,
+        saturated: d.saturated,
+        anomaly_latched: i32::from(d.anomaly_latched),
+    };
+    if let Some(o) = s.last {
+        st.fault = match o.fault {
+            None => 0,
+            Some(SampleFault::NonFinite) => 1,
+            Some(SampleFault::Implausible) => 2,
+            Some(SampleFault::Missed) => 3,
+            Some(SampleFault::Anomaly) => 4,
+        };
+        if let Some(e) = o.estimate {
+            st.has_estimate = 1;
+            st.xi_hat[..RHO].copy_from_slice(&e.xi);
+            st.alpha_hat = e.alpha;
+        }
+    }
+    st
+}
+
+/// The initialized slot behind `p`, or the error code.
+///
+/// # Safety
+/// `p` is NULL or points to at least `size_of::<Slot>()` bytes owned by the
+/// caller for the duration of the borrow, not accessed concurrently.
+unsafe fn slot<'a, F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+    p: *mut u8,
+) -> Result<&'a mut Slot<F, RHO, N, M, L>, i32> {
+    if p.is_null() {
+        return Err(DDFL_E_NULL);
+    }
+    if !(p as usize).is_multiple_of(align_of::<Slot<F, RHO, N, M, L>>()) {
+        return Err(DDFL_E_ALIGN);
+    }
+    // Note(unsafe): `p` is non-null, aligned and (caller contract) points to
+    // the storage; reading the first 4 bytes as a u32 is valid for any bits.
+    let magic = unsafe { core::ptr::read(p as *const u32) };
+    if magic != MAGIC {
+        return Err(DDFL_E_UNINIT);
+    }
+    // Note(unsafe): the magic word is only written by `init` together with a
+    // valid `Slot`, so the storage holds one; the caller guarantees exclusive
+    // access for the call.
+    Ok(unsafe { &mut *(p as *mut Slot<F, RHO, N, M, L>) })
+}
+
+/// # Safety
+/// As [`slot`]; `cfg` is NULL or points to a valid `DdflConfig<F>`.
+unsafe fn init<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+    p: *mut u8,
+    cfg: *const DdflConfig<F>,
+) -> i32 {
+    if p.is_null() || cfg.is_null() {
+        return DDFL_E_NULL;
+    }
+    if !(p as usize).is_multiple_of(align_of::<Slot<F, RHO, N, M, L>>()) {
+        return DDFL_E_ALIGN;
+    }
+    // Note(unsafe): non-null, and the caller passes a valid config struct.
+    let c = unsafe { &*cfg };
+    let config = match to_config::<F, RHO>(c) {
+        Ok(c) => c,
+        Err(e) => return e,
+    };
+    match Controller::<F, RHO, N, M, L>::new(config) {
+        Ok(ctl) => {
+            let s = Slot {
+                magic: MAGIC,
+                last: None,
+                ctl,
+            };
+            // Note(unsafe): `p` is aligned and points to storage of at least
+            // size_of::<Slot>() bytes (the header's size constant, checked at
+            // compile time below); `write` does not read the old contents.
+            unsafe { core::ptr::write(p as *mut Slot<F, RHO, N, M, L>, s) };
+            DDFL_OK
+        }
+        Err(e) => config_error_code(e),
+    }
+}
+
+macro_rules! variant {
+    ($f:ty, $rho:literal, $n:literal, $m:literal, $l:literal, $size:ident = $sz:literal,
+     $size_fn:ident, $init:ident, $step:ident, $missed:ident, $status:ident, $reset:ident,
+     $gains:ident, $reference:ident, $restart:ident) => {
+        /// Storage size in bytes (the header's constant; 8-byte alignment).
+        pub const $size: usize = $sz;
+        const _: () = assert!(
+            size_of::<Slot<$f, $rho, $n, $m, $l>>() <= $size
+                && align_of::<Slot<$f, $rho, $n, $m, $l>>() <= 8,
+            "the header's storage size is too small"
+        );
+
+        /// Storage size in bytes actually used (≤ the header's constant).
+        #[no_mangle]
+        pub extern "C" fn $size_fn() -> usize {
+            size_of::<Slot<$f, $rho, $n, $m, $l>>()
+        }
+
+        /// Builds a controller in `storage` from `cfg`.
+        ///
+        /// # Safety
+        /// `storage` points to a `ddfl_*` storage struct (or is NULL), `cfg`
+        /// to a config struct (or is NULL); not accessed concurrently.
+        #[no_mangle]
+        pub unsafe extern "C" fn $init(storage: *mut u8, cfg: *const DdflConfig<$f>) -> i32 {
+            // Note(unsafe): forwarded caller contract.
+            unsafe { init::<$f, $rho, $n, $m, $l>(storage, cfg) }
+        }
+
+        /// One sample: y(k) in, u(k) out (written to `*u`).
+        ///
+        /// # Safety
+        /// As init; `u` is NULL or writable.
+        #[no_mangle]
+        pub unsafe extern "C" fn $step(storage: *mut u8, y: $f, u: *mut $f) -> i32 {
+            if u.is_null() {
+                return DDFL_E_NULL;
+            }
+            // Note(unsafe): forwarded caller contract.
+            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
+                Ok(s) => {
+                    let o = s.ctl.step(y);
+                    s.last = Some(o);
+                    // Note(unsafe): `u` is non-null and writable (contract).
+                    unsafe { *u = o.u };
+                    DDFL_OK
+                }
+                Err(e) => e,
+            }
+        }
+
+        /// One sample the caller knows is missing.
+        ///
+        /// # Safety
+        /// As step.
+        #[no_mangle]
+        pub unsafe extern "C" fn $missed(storage: *mut u8, u: *mut $f) -> i32 {
+            if u.is_null() {
+                return DDFL_E_NULL;
+            }
+            // Note(unsafe): forwarded caller contract.
+            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
+                Ok(s) => {
+                    let o = s.ctl.step_missed();
+                    s.last = Some(o);
+                    // Note(unsafe): `u` is non-null and writable (contract).
+                    unsafe { *u = o.u };
+                    DDFL_OK
+                }
+                Err(e) => e,
+            }
+        }
+
+        /// The status of the latest sample.
+        ///
+        /// # Safety
+        /// As init; `out` is NULL or writable.
+        #[no_mangle]
+        pub unsafe extern "C" fn $status(storage: *mut u8, out: *mut DdflStatus<$f>) -> i32 {
+            if out.is_null() {
+                return DDFL_E_NULL;
+            }
+            // Note(unsafe): forwarded caller contract.
+            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
+                Ok(s) => {
+                    // Note(unsafe): `out` is non-null and writable (contract).
+                    unsafe { *out = status(s) };
+                    DDFL_OK
+                }
+                Err(e) => e,
+            }
+        }
+
+        /// Back to the state after init (bit-identical replays).
+        ///
+        /// # Safety
+        /// As init.
+        #[no_mangle]
+        pub unsafe extern "C" fn $reset(storage: *mut u8) -> i32 {
+            // Note(unsafe): forwarded caller contract.
+            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
+                Ok(s) => {
+                    s.ctl.reset();
+                    s.last = None;
+                    DDFL_OK
+                }
+                Err(e) => e,
+            }
+        }
+
+        /// Installs ρ new gains between samples.
+        ///
+        /// # Safety
+        /// As init; `gains` is NULL or points to ρ values.
+        #[no_mangle]
+        pub unsafe extern "C" fn $gains(storage: *mut u8, gains: *const $f) -> i32 {
+            if gains.is_null() {
+                return DDFL_E_NULL;
+            }
+            // Note(unsafe): non-null, and the caller passes ρ values.
+            let k: [$f; $rho] = unsafe { core::ptr::read_unaligned(gains as *const [$f; $rho]) };
+            // Note(unsafe): forwarded caller contract.
+            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
+                Ok(s) => s
+                    .ctl
+                    .set_gains(Gains(k))
+                    .map_or_else(config_error_code, |_| DDFL_OK),
+                Err(e) => e,
+            }
+        }
+
+        /// Installs a new reference (ρ + 1 values: y_ref, derivatives up to
+        /// ρ−1, then y_ref^(ρ)) between samples.
+        ///
+        /// # Safety
+        /// As init; `reference` is NULL or points to ρ + 1 values.
+        #[no_mangle]
+        pub unsafe extern "C" fn $reference(storage: *mut u8, reference: *const $f) -> i32 {
+            if reference.is_null() {
+                return DDFL_E_NULL;
+            }
+            // Note(unsafe): non-null, and the caller passes ρ + 1 values.
+            let r: [$f; $n] = unsafe { core::ptr::read_unaligned(reference as *const [$f; $n]) };
+            let mut xi = [<$f>::default(); $rho];
+            xi.copy_from_slice(&r[..$rho]);
+            // Note(unsafe): forwarded caller contract.
+            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
+                Ok(s) => s
+                    .ctl
+                    .set_reference(Reference {
+                        xi,
+                        feedforward: r[$rho],
+                    })
+                    .map_or_else(config_error_code, |_| DDFL_OK),
+                Err(e) => e,
+            }
+        }
+
+        /// Restarts the identification window.
+        ///
+        /// # Safety
+        /// As init.
+        #[no_mangle]
+        pub unsafe extern "C" fn $restart(storage: *mut u8) -> i32 {
+            // Note(unsafe): forwarded caller contract.
+            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
+                Ok(s) => {
+                    s.ctl.restart_excitation();
+                    DDFL_OK
+                }
+                Err(e) => e,
+            }
+        }
+    };
+}
+
+variant!(
+    f32,
+    1,
+    2,
+    2,
+    4,
+    DDFL_F32_R1_SIZE = 392,
+    ddfl_f32_r1_size,
+    ddfl_f32_r1_init,
+    ddfl_f32_r1_step,
+    ddfl_f32_r1_step_missed,
+    ddfl_f32_r1_status,
+    ddfl_f32_r1_reset,
+    ddfl_f32_r1_set_gains,
+    ddfl_f32_r1_set_reference,
+    ddfl_f32_r1_restart_excitation
+);
+variant!(
+    f32,
+    2,
+    3,
+    3,
+    8,
+    DDFL_F32_R2_SIZE = 536,
+    ddfl_f32_r2_size,
+    ddfl_f32_r2_init,
+    ddfl_f32_r2_step,
+    ddfl_f32_r2_step_missed,
+    ddfl_f32_r2_status,
+    ddfl_f32_r2_reset,
+    ddfl_f32_r2_set_gains,
+    ddfl_f32_r2_set_reference,
+    ddfl_f32_r2_restart_excitation
+);
+variant!(
+    f32,
+    3,
+    4,
+    4,
+    8,
+    DDFL_F32_R3_SIZE = 704,
+    ddfl_f32_r3_size,
+    ddfl_f32_r3_init,
+    ddfl_f32_r3_step,
+    ddfl_f32_r3_step_missed,
+    ddfl_f32_r3_status,
+    ddfl_f32_r3_reset,
+    ddfl_f32_r3_set_gains,
+    ddfl_f32_r3_set_reference,
+    ddfl_f32_r3_restart_excitation
+);
+variant!(
+    f64,
+    1,
+    2,
+    2,
+    4,
+    DDFL_F64_R1_SIZE = 720,
+    ddfl_f64_r1_size,
+    ddfl_f64_r1_init,
+    ddfl_f64_r1_step,
+    ddfl_f64_r1_step_missed,
+    ddfl_f64_r1_status,
+    ddfl_f64_r1_reset,
+    ddfl_f64_r1_set_gains,
+    ddfl_f64_r1_set_reference,
+    ddfl_f64_r1_restart_excitation
+);
+variant!(
+    f64,
+    2,
+    3,
+    3,
+    8,
+    DDFL_F64_R2_SIZE = 992,
+    ddfl_f64_r2_size,
+    ddfl_f64_r2_init,
+    ddfl_f64_r2_step,
+    ddfl_f64_r2_step_missed,
+    ddfl_f64_r2_status,
+    ddfl_f64_r2_reset,
+    ddfl_f64_r2_set_gains,
+    ddfl_f64_r2_set_reference,
+    ddfl_f64_r2_restart_excitation
+);
+variant!(
+    f64,
+    3,
+    4,
+    4,
+    8,
+    DDFL_F64_R3_SIZE = 1344,
+    ddfl_f64_r3_size,
+    ddfl_f64_r3_init,
+    ddfl_f64_r3_step,
+    ddfl_f64_r3_step_missed,
+    ddfl_f64_r3_status,
+    ddfl_f64_r3_reset,
+    ddfl_f64_r3_set_gains,
+    ddfl_f64_r3_set_reference,
+    ddfl_f64_r3_restart_excitation
+);
+
+/// Fills `*cfg` with the defaults for sample period `t` (gains zero).
+///
+/// # Safety
+/// `cfg` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn ddfl_f32_config_default(cfg: *mut DdflConfig<f32>, t: f32) -> i32 {
+    if cfg.is_null() {
+        return DDFL_E_NULL;
+    }
+    // Note(unsafe): non-null and writable (contract).
+    unsafe { core::ptr::write(cfg, default_config(t)) };
+    DDFL_OK
+}
+
+/// Fills `*cfg` with the defaults for sample period `t` (gains zero).
+///
+/// # Safety
+/// `cfg` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn ddfl_f64_config_default(cfg: *mut DdflConfig<f64>, t: f64) -> i32 {
+    if cfg.is_null() {
+        return DDFL_E_NULL;
+    }
+    // Note(unsafe): non-null and writable (contract).
+    unsafe { core::ptr::write(cfg, default_config(t)) };
+    DDFL_OK
+}
+
+/// Sizes and field offsets of the C structs, in the order of
+/// `ddfl_abi_layout`'s index (see `include/ddfl.h`).
+pub const LAYOUT: [usize; 12] = [
+    size_of::<DdflConfig<f32>>(),
+    core::mem::offset_of!(DdflConfig<f32>, seed),
+    core::mem::offset_of!(DdflConfig<f32>, max_excitation_samples),
+    size_of::<DdflConfig<f64>>(),
+    core::mem::offset_of!(DdflConfig<f64>, seed),
+    core::mem::offset_of!(DdflConfig<f64>, max_excitation_samples),
+    size_of::<DdflStatus<f32>>(),
+    core::mem::offset_of!(DdflStatus<f32>, beta_hat),
+    core::mem::offset_of!(DdflStatus<f32>, anomaly_latched),
+    size_of::<DdflStatus<f64>>(),
+    core::mem::offset_of!(DdflStatus<f64>, beta_hat),
+    core::mem::offset_of!(DdflStatus<f64>, anomaly_latched),
+];
+
+/// Entry `index` of [`LAYOUT`] (0 past the end): lets a C program check
+/// that the header's structs have the Rust layout.
+#[no_mangle]
+pub extern "C" fn ddfl_abi_layout(index: u32) -> usize {
+    LAYOUT.get(index as usize).copied().unwrap_or(0)
+}

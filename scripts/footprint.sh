@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# Footprint of the controller on Cortex-M4F (thumbv7em-none-eabihf):
+# .text/.rodata of the f32 rho = 2 controller (opt-level "s" and 3), its RAM,
+# the worst-case stack of the step, and the slow operations it uses.
+#   bash scripts/footprint.sh
+# Needs: rustup target add thumbv7em-none-eabihf (stable and nightly),
+#        rustup component add llvm-tools.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+bin="$(rustc --print sysroot)/lib/rustlib/x86_64-unknown-linux-gnu/bin"
+tgt=thumbv7em-none-eabihf
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+# A linker script with one flat region: only to let the linker garbage-collect
+# everything not reachable from the entry points (no board is assumed).
+cat > "$work/link.x" <<'LD'
+MEMORY { FLASH : ORIGIN = 0x08000000, LENGTH = 1M  RAM : ORIGIN = 0x20000000, LENGTH = 256K }
+SECTIONS {
+  .text : { *(.text .text.*) } > FLASH
+  .rodata : { *(.rodata .rodata.*) } > FLASH
+  .data : { *(.data .data.*) } > RAM
+  .bss : { *(.bss .bss.*) } > RAM
+}
+LD
+per_sample="ddfl_f32_r2_step ddfl_f32_r2_step_missed"
+everything="$per_sample ddfl_f32_r2_init ddfl_f32_r2_status ddfl_f32_r2_reset ddfl_f32_r2_set_gains ddfl_f32_r2_set_reference ddfl_f32_r2_restart_excitation ddfl_f32_config_default"
+link() { # profile, symbols..., output
+    local lib=$1 out=$2; shift 2
+    local undef=()
+    for s in "$@"; do undef+=("--undefined=$s"); done
+    "$bin/rust-lld" -flavor gnu -T "$work/link.x" --gc-sections "${undef[@]}" -e "$1" "$lib" -o "$out"
+}
+sizes() { "$bin/llvm-size" -A "$1" | awk '$1==".text"{t=$2} $1==".rodata"{r=$2} END{printf "%d | %d", t, r}'; }
+echo "| build | entry points | .text (bytes) | .rodata (bytes) |"
+echo "|---|---|---|---|"
+for profile in release release-o3; do
+    (cd ffi && cargo build -q --profile "$profile" --target "$tgt")
+    lib="ffi/target/$tgt/$profile/libddfl_ffi.a"
+    opt=$([ "$profile" = release ] && echo '"s"' || echo 3)
+    link "$lib" "$work/ps.elf" $per_sample
+    link "$lib" "$work/all.elf" $everything
+    echo "| opt-level $opt | step, step_missed (excitation + identification + running) | $(sizes "$work/ps.elf") |"
+    echo "| opt-level $opt | all f32 rho=2 entry points (+ init, status, setters) | $(sizes "$work/all.elf") |"
+done
+echo
+# Stack: nightly's -Z emit-stack-sizes on our crates (core's precompiled
+# functions carry no entry; the script lists any callee without one).
+(cd ffi && RUSTFLAGS="-Z emit-stack-sizes" cargo +nightly build -q --release --target "$tgt" --target-dir "$work/ss")
+link "$work/ss/$tgt/release/libddfl_ffi.a" "$work/ss.elf" $per_sample
+"$bin/llvm-readobj" --stack-sizes "$work/ss/$tgt/release/libddfl_ffi.a" > "$work/stack.txt" 2>/dev/null || true
+"$bin/llvm-objdump" -d --no-show-raw-insn "$work/ss.elf" > "$work/dis.txt"
+python3 - "$work/stack.txt" "$work/dis.txt" <<'PY'
+import re, sys
+stack = {}
+for m in re.finditer(r"Functions: \[([^\]]*)\]\s*Size: (0x[0-9a-fA-F]+|\d+)", open(sys.argv[1]).read()):
+    for f in m.group(1).split(","):
+        stack[f.strip()] = int(m.group(2), 0)
+calls, cur, ops = {}, None, {}
+for line in open(sys.argv[2]):
+    h = re.match(r"^[0-9a-f]+ <(.+)>:$", line)
+    if h:
+        cur = h.group(1); calls[cur] = set(); ops[cur] = {}
+        continue
+    if cur is None:
+        continue
+    b = re.search(r"\tbl?x?\s+0x[0-9a-f]+ <([^>+]+)", line) or re.search(r"\tbl\s+[0-9a-f]+ <([^>+]+)", line)
+    if b and b.group(1) != cur:
+        calls[cur].add(b.group(1))
+    for op in ("vsqrt.f32", "vdiv.f32", "vsqrt.f64", "vdiv.f64"):
+        if "\t" + op in line:
+            ops[cur][op] = ops[cur].get(op, 0) + 1
+def worst(f, seen=(), skip=""):
+    if skip and skip in f:
+        return 0, []
+    if f in seen:
+        return float("inf"), [f + " (recursion)"]
+    best, path = 0, []
+    for g in calls.get(f, ()):
+        s, p = worst(g, seen + (f,), skip)
+        if s > best:
+            best, path = s, p
+    return stack.get(f, 0) + best, [f"{f} ({stack.get(f, '?')} B)"] + path
+short = lambda p: [re.sub(r"^_R\w*?(\d+)([a-z_]+)(?:INt|Cs|E|s_).*$", r"\2", x) for x in p]
+for entry in ("ddfl_f32_r2_step", "ddfl_f32_r2_step_missed"):
+    s, p = worst(entry)
+    print(f"worst-case stack of {entry}: {s} bytes: " + " -> ".join(p))
+    s, p = worst(entry, skip="certify")
+    print(f"  without the hand-over certificate (excitation rows, running): {s} bytes: " + " -> ".join(p))
+missing = sorted(f for f in calls if f not in stack)
+print("functions without a stack-size entry (precompiled core/compiler-builtins):", ", ".join(missing) or "none")
+reach, todo = set(), ["ddfl_f32_r2_step"]
+while todo:
+    f = todo.pop()
+    if f not in reach:
+        reach.add(f); todo.extend(calls.get(f, ()))
+tot = {}
+for f in reach:
+    for op, n in ops.get(f, {}).items():
+        tot[op] = tot.get(op, 0) + n
+print("functions reachable from ddfl_f32_r2_step:", ", ".join(sorted(reach)))
+print("FPU sqrt/div instructions in that code (static count):", tot or "none")
+PY

@@ -1,0 +1,72 @@
+//! Issue 6: the critical-section handle (host: critical-section's `std`
+//! implementation). A gain change installed through the handle takes effect
+//! exactly at the next step, as if set directly between the two samples;
+//! an "interrupt" thread stepping while a "main loop" thread reads status
+//! and swaps gains never sees a torn state.
+mod common;
+use common::ExactPlant;
+use ddfl::core_ctl::{Config, Controller, Gains, Model, Phase, Shared};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+type Paper = Controller<f64, 2, 3, 3, 8>;
+
+#[test]
+fn gains_swap_between_samples_without_a_bump() {
+    let cfg = Config::<f64, 2>::new(0.02, [-20.0, -10.0]);
+    let shared: Shared<f64, 2, 3, 3, 8> = Shared::new();
+    shared.install(Paper::new(cfg).unwrap());
+    let mut direct = Paper::new(cfg).unwrap();
+    let model = Model::<f64, 2, 3, 3>::new(0.02).unwrap();
+    let (mut pa, mut pb) = (
+        ExactPlant::<3>::new(&model, [0.5, -0.3, 1.3], 2.0),
+        ExactPlant::<3>::new(&model, [0.5, -0.3, 1.3], 2.0),
+    );
+    let fast = Gains([-80.0, -18.0]);
+    for k in 0..200 {
+        if k == 100 {
+            assert_eq!(shared.set_gains(fast), Some(Ok(())));
+            direct.set_gains(fast).unwrap();
+        }
+        let a = shared.step(pa.y()).unwrap();
+        let b = direct.step(pb.y());
+        assert_eq!(a, b, "sample {k}");
+        assert_eq!(shared.latest(), Some(a));
+        pa.advance(a.u);
+        pb.advance(b.u);
+    }
+    assert_eq!(shared.status().unwrap().0, Phase::Running);
+    // No bump: the swap did not re-identify or reset the window.
+    assert!(shared.with(|c| c.beta_hat()).flatten().is_some());
+}
+
+#[test]
+fn interrupt_and_main_loop_threads() {
+    static SHARED: Shared<f64, 2, 3, 3, 8> = Shared::new();
+    static DONE: AtomicBool = AtomicBool::new(false);
+    SHARED.install(Paper::new(Config::new(0.02, [-20.0, -10.0])).unwrap());
+    let isr = std::thread::spawn(|| {
+        let model = Model::<f64, 2, 3, 3>::new(0.02).unwrap();
+        let mut p = ExactPlant::<3>::new(&model, [0.5, -0.3, 1.3], 2.0);
+        for _ in 0..20_000 {
+            let out = SHARED.step(p.y()).unwrap();
+            assert!(out.u.is_finite());
+            p.advance(out.u);
+        }
+        DONE.store(true, Ordering::SeqCst);
+        p.y()
+    });
+    let mut swaps = 0u32;
+    while !DONE.load(Ordering::SeqCst) {
+        let (_phase, _diag) = SHARED.status().unwrap();
+        let k = if swaps.is_multiple_of(2) {
+            [-30.0, -11.0]
+        } else {
+            [-20.0, -10.0]
+        };
+        assert_eq!(SHARED.set_gains(Gains(k)), Some(Ok(())));
+        swaps += 1;
+    }
+    let y = isr.join().unwrap();
+    assert!(swaps > 0);
+    assert!(y.abs() < 1e-6, "closed loop settled: y = {y}");
+}
