@@ -38,21 +38,21 @@ fn main() {
     println!("| scalar | ρ | m | l | ξ(0) scale | β̂ rel. err | x̄̂ rel. err | certificate bound | κ(O) | κ(𝒵₀) |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for scale in [1.0, 0.1] {
-        row::<f64, 1, 2, 2, 4>(scale);
-        row::<f64, 1, 2, 4, 4>(scale);
+        row::<f64, 1, 2, 2, 8>(scale);
+        row::<f64, 1, 2, 4, 8>(scale);
         row::<f64, 2, 3, 3, 8>(scale);
         row::<f64, 2, 3, 6, 8>(scale);
-        row::<f64, 3, 4, 4, 8>(scale);
-        row::<f64, 3, 4, 8, 8>(scale);
-        row::<f64, 4, 5, 5, 10>(scale);
-        row::<f64, 4, 5, 10, 10>(scale);
-        row::<f32, 1, 2, 2, 4>(scale);
-        row::<f32, 1, 2, 4, 4>(scale);
+        row::<f64, 3, 4, 4, 12>(scale);
+        row::<f64, 3, 4, 8, 12>(scale);
+        row::<f64, 4, 5, 5, 16>(scale);
+        row::<f64, 4, 5, 10, 16>(scale);
+        row::<f32, 1, 2, 2, 8>(scale);
+        row::<f32, 1, 2, 4, 8>(scale);
         row::<f32, 2, 3, 3, 8>(scale);
         row::<f32, 2, 3, 6, 8>(scale);
-        row::<f32, 3, 4, 4, 8>(scale);
-        row::<f32, 3, 4, 8, 8>(scale);
-        row::<f32, 4, 5, 5, 10>(scale);
-        row::<f32, 4, 5, 10, 10>(scale);
+        row::<f32, 3, 4, 4, 12>(scale);
+        row::<f32, 3, 4, 8, 12>(scale);
+        row::<f32, 4, 5, 5, 16>(scale);
+        row::<f32, 4, 5, 10, 16>(scale);
     }
 }

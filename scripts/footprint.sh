@@ -70,8 +70,8 @@ for line in open(sys.argv[2]):
     for op in ("vsqrt.f32", "vdiv.f32", "vsqrt.f64", "vdiv.f64"):
         if "\t" + op in line:
             ops[cur][op] = ops[cur].get(op, 0) + 1
-def worst(f, seen=(), skip=""):
-    if skip and skip in f:
+def worst(f, seen=(), skip=()):
+    if any(s in f for s in skip):
         return 0, []
     if f in seen:
         return float("inf"), [f + " (recursion)"]
@@ -85,8 +85,10 @@ short = lambda p: [re.sub(r"^_R\w*?(\d+)([a-z_]+)(?:INt|Cs|E|s_).*$", r"\2", x) 
 for entry in ("ddfl_f32_r2_step", "ddfl_f32_r2_step_missed"):
     s, p = worst(entry)
     print(f"worst-case stack of {entry}: {s} bytes: " + " -> ".join(p))
-    s, p = worst(entry, skip="certify")
-    print(f"  without the hand-over certificate (excitation rows, running): {s} bytes: " + " -> ".join(p))
+    s, p = worst(entry, skip=("certify", "hand_over"))
+    print(f"  without the hand-over (excitation rows, running): {s} bytes: " + " -> ".join(p))
+    s, p = worst(entry, skip=("certify", "hand_over", "push", "add_row", "next_sample", "normal"))
+    print(f"  running phase only (no identification or excitation callees): {s} bytes: " + " -> ".join(p))
 missing = sorted(f for f in calls if f not in stack)
 print("functions without a stack-size entry (precompiled core/compiler-builtins):", ", ".join(missing) or "none")
 reach, todo = set(), ["ddfl_f32_r2_step"]

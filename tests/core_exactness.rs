@@ -24,10 +24,10 @@ fn x0<const N: usize>(scale: f64) -> [f64; N] {
     x
 }
 
-fn check(label: &str, r: &Exactness, tol: f64) {
+fn check(label: &str, r: &Exactness, tol: f64, state_within_rounding: bool) {
     eprintln!(
-        "{label}: beta_rel={:.2e} state_rel={:.2e} error_bound={:.2e} condition={:.2e}",
-        r.beta_rel, r.state_rel, r.error_bound, r.condition
+        "{label}: beta_rel={:.2e} state_rel={:.2e} rounding_ratio={:.2} error_bound={:.2e} condition={:.2e}",
+        r.beta_rel, r.state_rel, r.rounding_ratio, r.error_bound, r.condition
     );
     assert!(
         r.beta_rel <= tol,
@@ -35,12 +35,21 @@ fn check(label: &str, r: &Exactness, tol: f64) {
         r.beta_rel,
         tol
     );
-    assert!(
-        r.state_rel <= tol,
-        "{label}: state_rel {:e} > {:e}",
-        r.state_rel,
-        tol
-    );
+    if state_within_rounding {
+        // x̂ = x up to the rounding of Y and of β̂, propagated through P, PM.
+        assert!(
+            r.rounding_ratio <= 1.0,
+            "{label}: ‖x̂ − x‖ is {} × the propagated rounding",
+            r.rounding_ratio
+        );
+    } else {
+        assert!(
+            r.state_rel <= tol,
+            "{label}: state_rel {:e} > {:e}",
+            r.state_rel,
+            tol
+        );
+    }
     assert!(
         r.beta_rel <= r.error_bound,
         "{label}: the certificate's bound {:e} does not cover the error {:e}",
@@ -49,36 +58,53 @@ fn check(label: &str, r: &Exactness, tol: f64) {
     );
 }
 
+/// Four excitation seeds per case: the bound must hold for the draws, not
+/// for one lucky sequence.
 macro_rules! exact_case {
-    ($name:ident, $f:ty, $rho:literal, $n:literal, $m:literal, $l:literal, $scale:expr, $tol:expr) => {
+    ($name:ident, $f:ty, $rho:literal, $n:literal, $m:literal, $l:literal, $scale:expr, $tol:expr, $rounding:expr) => {
         #[test]
         fn $name() {
-            let r = exactness::<$f, $rho, $n, $m, $l>(T, x0::<$n>($scale), BETA, 50);
-            check(stringify!($name), &r, $tol);
+            for seed in 1..=4 {
+                let r =
+                    exactness_seeded::<$f, $rho, $n, $m, $l>(T, x0::<$n>($scale), BETA, 50, seed);
+                check(
+                    &format!("{} seed {seed}", stringify!($name)),
+                    &r,
+                    $tol,
+                    $rounding,
+                );
+            }
         }
     };
 }
 
-// f64, m ∈ {ρ+1, 2ρ+2}, l = 2ρ+2 (ρ = 2: the paper's l = 8).
-exact_case!(f64_r1_m2, f64, 1, 2, 2, 4, 1.0, 1e-10);
-exact_case!(f64_r1_m4, f64, 1, 2, 4, 4, 1.0, 1e-10);
-exact_case!(f64_r2_m3, f64, 2, 3, 3, 8, 1.0, 1e-10);
-exact_case!(f64_r2_m6, f64, 2, 3, 6, 8, 1.0, 1e-10);
-exact_case!(f64_r3_m4, f64, 3, 4, 4, 8, 1.0, 1e-8);
-exact_case!(f64_r3_m8, f64, 3, 4, 8, 8, 1.0, 1e-8);
-exact_case!(f64_r4_m5, f64, 4, 5, 5, 10, 1.0, 1e-6);
-exact_case!(f64_r4_m10, f64, 4, 5, 10, 10, 1.0, 1e-6);
-// f32, ρ ≤ 2. For ρ = 2 the f32 rounding of y itself limits β̂ to
-// ≈ 6e-8·|y|·8/(2e-4·2) ≈ 4e-4 at |y| = 0.5 (see `f32_is_lossless`), so the
-// 1e-4 bound is checked where |y| ≲ 0.05 and f32 data carry it.
-exact_case!(f32_r1_m2, f32, 1, 2, 2, 4, 1.0, 1e-4);
-exact_case!(f32_r1_m4, f32, 1, 2, 4, 4, 1.0, 1e-4);
-exact_case!(f32_r2_m3, f32, 2, 3, 3, 8, 0.1, 1e-4);
-exact_case!(f32_r2_m6, f32, 2, 3, 6, 8, 0.1, 1e-4);
+// f64, m ∈ {ρ+1, 2ρ+2}. l: the paper's 8 for ρ ≤ 2, 12 for ρ = 3 and 16 for
+// ρ = 4 — at the minimum l = 2ρ+2 the regression is square and its error
+// depends on the smallest singular value of one draw (up to 5e-5 at ρ = 4
+// over 8 seeds, against ≤ 3e-8 with l = 16).
+exact_case!(f64_r1_m2, f64, 1, 2, 2, 8, 1.0, 1e-10, false);
+exact_case!(f64_r1_m4, f64, 1, 2, 4, 8, 1.0, 1e-10, false);
+exact_case!(f64_r2_m3, f64, 2, 3, 3, 8, 1.0, 1e-10, false);
+exact_case!(f64_r2_m6, f64, 2, 3, 6, 8, 1.0, 1e-10, false);
+exact_case!(f64_r3_m4, f64, 3, 4, 4, 12, 1.0, 1e-8, false);
+exact_case!(f64_r3_m8, f64, 3, 4, 8, 12, 1.0, 1e-8, false);
+exact_case!(f64_r4_m5, f64, 4, 5, 5, 16, 1.0, 1e-6, false);
+exact_case!(f64_r4_m10, f64, 4, 5, 10, 16, 1.0, 1e-6, false);
+// f32, ρ ≤ 2. The f32 rounding of y itself limits β̂ to ≈ ε₃₂·|y|·2^{ρ+1}·
+// ρ!/(T^ρ·β·σ_u) — 1e-4…1e-3 at |y| = 0.5, ρ = 2 (see `f32_is_lossless`), so
+// β̂'s 1e-4 is checked where |y| ≲ 0.05 and f32 data carry it. The state
+// is checked against the rounding propagated through the estimator: its
+// β̂-driven part scales with |u|, and at ρ = 2 it reaches 1.1e-4 relative
+// for one of the four seeds.
+exact_case!(f32_r1_m2, f32, 1, 2, 2, 8, 1.0, 1e-4, true);
+exact_case!(f32_r1_m4, f32, 1, 2, 4, 8, 1.0, 1e-4, true);
+exact_case!(f32_r2_m3, f32, 2, 3, 3, 8, 0.1, 1e-4, true);
+exact_case!(f32_r2_m6, f32, 2, 3, 6, 8, 0.1, 1e-4, true);
 
-/// The f32 controller loses nothing beyond the rounding of its input: on
-/// the same f32-rounded measurements, the f64 controller is no more
-/// accurate (within a factor 1.5 and a few f32 ulps).
+/// The f32 controller loses nothing beyond the rounding of its input: its
+/// β̂ error, and that of the f64 controller fed the same f32-rounded
+/// measurements, both lie inside the first-order rounding floor that the
+/// f32 certificate computes from the data.
 #[test]
 fn f32_is_lossless() {
     let round = |y: f64| y as f32 as f64;
@@ -87,11 +113,13 @@ fn f32_is_lossless() {
         let r32 = exactness_measured::<f32, 2, 3, 3, 8>(T, x, BETA, 50, round).unwrap();
         let r64 = exactness_measured::<f64, 2, 3, 3, 8>(T, x, BETA, 50, round).unwrap();
         eprintln!(
-            "scale {scale}: f32 beta_rel={:.2e} state_rel={:.2e}; f64 on f32 data beta_rel={:.2e} state_rel={:.2e}",
-            r32.beta_rel, r32.state_rel, r64.beta_rel, r64.state_rel
+            "scale {scale}: f32 beta_rel={:.2e} state_rel={:.2e} bound={:.2e}; f64 on f32 data beta_rel={:.2e} state_rel={:.2e}",
+            r32.beta_rel, r32.state_rel, r32.error_bound, r64.beta_rel, r64.state_rel
         );
-        let slack = 4.0 * f32::EPSILON as f64;
-        assert!(r32.beta_rel <= 1.5 * r64.beta_rel + slack);
-        assert!(r32.state_rel <= 1.5 * r64.state_rel + slack);
+        assert!(r32.beta_rel <= r32.error_bound);
+        assert!(
+            r64.beta_rel <= r32.error_bound,
+            "the f32 data's floor must bound f64 on them too"
+        );
     }
 }

@@ -36,8 +36,8 @@ fn u_to_dac(u: f32) -> u32 {
     ((u / 24.0 + 0.5) * 4095.0) as u32
 }
 
-/// The control interrupt, every T = 1 ms. Deadline: it must finish within
-/// T; the step is bounded (≈ 1.3 k instructions in the worst sample on
+/// The control interrupt, every T = 20 ms. Deadline: it must finish within
+/// T; the step is bounded (≈ 1.2 k instructions in the worst sample on
 /// x86-64; see the README's footprint section for the M4F) and never panics.
 #[no_mangle]
 pub extern "C" fn TIM2() {
@@ -51,11 +51,13 @@ pub extern "C" fn TIM2() {
 /// to the interrupt, then supervise.
 #[no_mangle]
 pub extern "C" fn firmware_main() -> ! {
-    let mut cfg = Config::<f32, 2>::new(0.001, [-20.0, -10.0]);
+    // T = 20 ms: in f32 the identification needs T^ρ well above the
+    // resolution of y (see the README's f32/f64 table).
+    let mut cfg = Config::<f32, 2>::new(0.02, [-20.0, -10.0]);
     cfg.limits = Limits {
         u_min: -12.0,
         u_max: 12.0,
-        rate: Some(5000.0),
+        rate: Some(500.0),
         u_initial: 0.0,
     };
     cfg.y_min = -1.6;

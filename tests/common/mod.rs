@@ -51,6 +51,10 @@ pub struct Exactness {
     /// max over running samples of ‖x̂ − x‖₂ / ‖x‖₂
     pub state_rel: f64,
     pub running_samples: usize,
+    /// max over running samples of ‖x̂ − x‖ / (rounding propagated through
+    /// the estimator: 2·|P|·ε·|Y| + |β̂ − β|·|P·M·U|); ≤ 1 means x̂ equals x
+    /// up to the rounding of its inputs.
+    pub rounding_ratio: f64,
     /// the certificate's error bound and condition estimate
     pub error_bound: f64,
     pub condition: f64,
@@ -70,6 +74,23 @@ pub fn exactness<F: Real, const RHO: usize, const N: usize, const M: usize, cons
     exactness_measured::<F, RHO, N, M, L>(t, x0, beta, check, |y| y).unwrap()
 }
 
+/// [`exactness`] with excitation seed `seed`.
+pub fn exactness_seeded<
+    F: Real,
+    const RHO: usize,
+    const N: usize,
+    const M: usize,
+    const L: usize,
+>(
+    t: f64,
+    x0: [f64; N],
+    beta: f64,
+    check: usize,
+    seed: u64,
+) -> Exactness {
+    run_exact::<F, RHO, N, M, L>(t, x0, beta, check, |y| y, seed).unwrap()
+}
+
 /// [`exactness`] with a measurement map applied to y before the controller
 /// sees it (e.g. rounding to f32).
 pub fn exactness_measured<
@@ -85,13 +106,30 @@ pub fn exactness_measured<
     check: usize,
     measure: impl Fn(f64) -> f64,
 ) -> Result<Exactness, String> {
+    run_exact::<F, RHO, N, M, L>(t, x0, beta, check, measure, 1)
+}
+
+fn run_exact<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+    t: f64,
+    x0: [f64; N],
+    beta: f64,
+    check: usize,
+    measure: impl Fn(f64) -> f64,
+    seed: u64,
+) -> Result<Exactness, String> {
     let model64 = Model::<f64, RHO, N, M>::new(t).unwrap();
     let mut plant = ExactPlant::<N>::new(&model64, x0, beta);
     let k = gains_for::<RHO>().map(F::from_f64);
-    let cfg = Config::<F, RHO>::new(F::from_f64(t), k);
+    let mut cfg = Config::<F, RHO>::new(F::from_f64(t), k);
+    cfg.seed = seed;
     let mut ctl = Controller::<F, RHO, N, M, L>::new(cfg).unwrap();
     let mut r = Exactness::default();
     let mut samples = 0usize;
+    let p = model64.estimator();
+    let pm = model64.estimator_times_m();
+    let eps = F::epsilon().to_f64();
+    let mut yw = vec![0.0f64; M];
+    let mut uw = vec![0.0f64; M];
     while r.running_samples < check {
         samples += 1;
         if samples >= 10_000 {
@@ -112,7 +150,25 @@ pub fn exactness_measured<
             let xh = SMatrix::<f64, N, 1>::from_column_slice(&xh);
             r.state_rel = r.state_rel.max((xh - plant.x).norm() / plant.x.norm());
             r.running_samples += 1;
+            // Window of this sample: Y = (y(k) … y(k−M+1)), U' = (0, u(k−1) …).
+            let db = (ctl.beta_hat().unwrap().to_f64() - beta).abs();
+            let mut bound = 0.0f64;
+            for i in 0..N {
+                let ry: f64 = (0..M)
+                    .map(|j| p[(i, j)].abs() * yw_at(&yw, j, y.to_f64()).abs())
+                    .sum();
+                let ru: f64 = (1..M).map(|j| pm[(i, j)] * uw[j - 1]).sum::<f64>().abs();
+                bound += (2.0 * eps * ry + db * ru).powi(2);
+            }
+            let err = (xh - plant.x).norm();
+            r.rounding_ratio = r
+                .rounding_ratio
+                .max(err / bound.sqrt().max(f64::MIN_POSITIVE));
         }
+        yw.rotate_right(1);
+        yw[0] = y.to_f64();
+        uw.rotate_right(1);
+        uw[0] = out.u.to_f64();
         plant.advance(out.u.to_f64());
     }
     r.beta_rel = (ctl.beta_hat().unwrap().to_f64() - beta).abs() / beta.abs();
@@ -120,6 +176,15 @@ pub fn exactness_measured<
     r.error_bound = cert.error_bound.to_f64();
     r.condition = cert.condition.to_f64();
     Ok(r)
+}
+
+/// y(k−j) for the window `yw` (newest first, before y(k) is pushed).
+fn yw_at(yw: &[f64], j: usize, y_now: f64) -> f64 {
+    if j == 0 {
+        y_now
+    } else {
+        yw[j - 1]
+    }
 }
 
 /// The paper's 𝒵₀ (2ρ+2 × l) and target row from the first l+ρ+1 outputs
