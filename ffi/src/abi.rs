@@ -292,6 +292,46 @@ unsafe fn slot<'a, F: Real, const RHO: usize, const N: usize, const M: usize, co
     Ok(unsafe { &mut *(p as *mut Slot<F, RHO, N, M, L>) })
 }
 
+/// Runs `op` on the initialized slot behind `p`; the error code otherwise.
+///
+/// # Safety
+/// As [`slot`].
+unsafe fn with_slot<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+    p: *mut u8,
+    op: impl FnOnce(&mut Slot<F, RHO, N, M, L>) -> i32,
+) -> i32 {
+    // Note(unsafe): forwarded caller contract.
+    match unsafe { slot::<F, RHO, N, M, L>(p) } {
+        Ok(s) => op(s),
+        Err(e) => e,
+    }
+}
+
+/// One sample through `sample` (step or step_missed): records the output
+/// for the status and writes u.
+///
+/// # Safety
+/// As [`slot`]; `u` is NULL or writable.
+unsafe fn sample<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+    p: *mut u8,
+    u: *mut F,
+    sample: impl FnOnce(&mut Controller<F, RHO, N, M, L>) -> Output<F, RHO>,
+) -> i32 {
+    if u.is_null() {
+        return DDFL_E_NULL;
+    }
+    // Note(unsafe): forwarded caller contract.
+    unsafe {
+        with_slot::<F, RHO, N, M, L>(p, |s| {
+            let o = sample(&mut s.ctl);
+            s.last = Some(o);
+            // Note(unsafe): `u` is non-null and writable (contract).
+            *u = o.u;
+            DDFL_OK
+        })
+    }
+}
+
 /// # Safety
 /// As [`slot`]; `cfg` is NULL or points to a valid `DdflConfig<F>`.
 unsafe fn init<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
@@ -362,20 +402,8 @@ macro_rules! variant {
         /// As init; `u` is NULL or writable.
         #[no_mangle]
         pub unsafe extern "C" fn $step(storage: *mut u8, y: $f, u: *mut $f) -> i32 {
-            if u.is_null() {
-                return DDFL_E_NULL;
-            }
             // Note(unsafe): forwarded caller contract.
-            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
-                Ok(s) => {
-                    let o = s.ctl.step(y);
-                    s.last = Some(o);
-                    // Note(unsafe): `u` is non-null and writable (contract).
-                    unsafe { *u = o.u };
-                    DDFL_OK
-                }
-                Err(e) => e,
-            }
+            unsafe { sample::<$f, $rho, $n, $m, $l>(storage, u, |c| c.step(y)) }
         }
 
         /// One sample the caller knows is missing.
@@ -384,20 +412,8 @@ macro_rules! variant {
         /// As step.
         #[no_mangle]
         pub unsafe extern "C" fn $missed(storage: *mut u8, u: *mut $f) -> i32 {
-            if u.is_null() {
-                return DDFL_E_NULL;
-            }
             // Note(unsafe): forwarded caller contract.
-            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
-                Ok(s) => {
-                    let o = s.ctl.step_missed();
-                    s.last = Some(o);
-                    // Note(unsafe): `u` is non-null and writable (contract).
-                    unsafe { *u = o.u };
-                    DDFL_OK
-                }
-                Err(e) => e,
-            }
+            unsafe { sample::<$f, $rho, $n, $m, $l>(storage, u, |c| c.step_missed()) }
         }
 
         /// The status of the latest sample.
@@ -427,13 +443,12 @@ macro_rules! variant {
         #[no_mangle]
         pub unsafe extern "C" fn $reset(storage: *mut u8) -> i32 {
             // Note(unsafe): forwarded caller contract.
-            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
-                Ok(s) => {
+            unsafe {
+                with_slot::<$f, $rho, $n, $m, $l>(storage, |s| {
                     s.ctl.reset();
                     s.last = None;
                     DDFL_OK
-                }
-                Err(e) => e,
+                })
             }
         }
 
@@ -492,12 +507,11 @@ macro_rules! variant {
         #[no_mangle]
         pub unsafe extern "C" fn $restart(storage: *mut u8) -> i32 {
             // Note(unsafe): forwarded caller contract.
-            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
-                Ok(s) => {
+            unsafe {
+                with_slot::<$f, $rho, $n, $m, $l>(storage, |s| {
                     s.ctl.restart_excitation();
                     DDFL_OK
-                }
-                Err(e) => e,
+                })
             }
         }
     };
