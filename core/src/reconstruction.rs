@@ -73,11 +73,6 @@ impl<F: Real, const M: usize> Window<F, M> {
         }
         out
     }
-
-    /// The newest output in the window.
-    pub fn last_output(&self) -> F {
-        self.y[0]
-    }
 }
 
 /// One folded output row: value = Σ wy[t]·(y_t − y₀) + s·y₀ + Σ wu[t]·u_t + c
@@ -220,10 +215,5 @@ impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
             *xi = *xi + *p * d;
         }
         x
-    }
-
-    /// β̂.
-    pub fn beta_hat(&self) -> F {
-        self.beta_hat
     }
 }
