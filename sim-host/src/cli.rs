@@ -3,8 +3,7 @@
 
 use crate::controllers::DdflSpec;
 use crate::report::{
-    case_table, chart, summary_json, sweep_table, write_reproduction, write_trace_csv, Series,
-    Staging,
+    case_table, chart, sweep_table, write_reproduction, write_trace_csv, Series, Staging,
 };
 use crate::reproduce::reproduce;
 use crate::scenario::Scenario;
@@ -165,7 +164,6 @@ fn run_reproduce(out: &Path) -> Result<()> {
         "log-log slopes: |beta-beta^| (delta_beta=0) {:.3}; ||xi-xi^|| case 2 {:.3}; |alpha-alpha^| case 2 {:.3}",
         s.beta_error_none, s.xi_error_case2, s.alpha_error_case2
     );
-    let _ = summary_json(&rep);
     let dir = stage.commit()?;
     println!(
         "wrote {} in {:.1} s",

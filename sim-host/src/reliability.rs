@@ -26,10 +26,23 @@ pub struct FaultCase {
     pub end: f64,
 }
 
+/// The fault-free run every fault case is compared with: the paper's case 1.
+fn nominal() -> crate::scenario::RunResult {
+    Scenario::paper_case(1, 0.02, 1)
+        .run_ddfl()
+        .expect("built-in scenario is valid")
+}
+
 /// The fault experiments of the reliability issue, on the paper's case 1.
 pub fn fault_cases() -> Vec<FaultCase> {
+    fault_cases_for(&nominal().metrics)
+}
+
+/// The fault experiments, given the nominal run's metrics (the actuator
+/// limit is half its max |u|).
+fn fault_cases_for(nominal: &Metrics) -> Vec<FaultCase> {
     let base = Scenario::paper_case(1, 0.02, 1);
-    let nominal_u = base.run_ddfl().map(|r| r.metrics.u_abs_max).unwrap_or(20.0);
+    let nominal_u = nominal.u_abs_max;
     let with = |name: &'static str, injected: &'static str, inj: Vec<Injection>, end: f64| {
         let mut s = base.clone();
         s.name = name.into();
@@ -137,9 +150,9 @@ fn xi_norm(t: &Trace, i: usize) -> f64 {
 
 /// Runs every fault case and the nominal run.
 pub fn run_faults() -> Vec<FaultOutcome> {
-    let nominal = Scenario::paper_case(1, 0.02, 1).run_ddfl().expect("valid");
+    let nominal = nominal();
     let nom = &nominal.trace;
-    fault_cases()
+    fault_cases_for(&nominal.metrics)
         .par_iter()
         .map(|fc| {
             let r = fc.scenario.run_ddfl().expect("valid");
