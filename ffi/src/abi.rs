@@ -426,13 +426,12 @@ macro_rules! variant {
                 return DDFL_E_NULL;
             }
             // Note(unsafe): forwarded caller contract.
-            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
-                Ok(s) => {
+            unsafe {
+                with_slot::<$f, $rho, $n, $m, $l>(storage, |s| {
                     // Note(unsafe): `out` is non-null and writable (contract).
-                    unsafe { *out = status(s) };
+                    *out = status(s);
                     DDFL_OK
-                }
-                Err(e) => e,
+                })
             }
         }
 
@@ -464,12 +463,12 @@ macro_rules! variant {
             // Note(unsafe): non-null, and the caller passes ρ values.
             let k: [$f; $rho] = unsafe { core::ptr::read_unaligned(gains as *const [$f; $rho]) };
             // Note(unsafe): forwarded caller contract.
-            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
-                Ok(s) => s
-                    .ctl
-                    .set_gains(Gains(k))
-                    .map_or_else(config_error_code, |_| DDFL_OK),
-                Err(e) => e,
+            unsafe {
+                with_slot::<$f, $rho, $n, $m, $l>(storage, |s| {
+                    s.ctl
+                        .set_gains(Gains(k))
+                        .map_or_else(config_error_code, |_| DDFL_OK)
+                })
             }
         }
 
@@ -487,16 +486,17 @@ macro_rules! variant {
             let r: [$f; $n] = unsafe { core::ptr::read_unaligned(reference as *const [$f; $n]) };
             let mut xi = [<$f>::default(); $rho];
             xi.copy_from_slice(&r[..$rho]);
+            let reference = Reference {
+                xi,
+                feedforward: r[$rho],
+            };
             // Note(unsafe): forwarded caller contract.
-            match unsafe { slot::<$f, $rho, $n, $m, $l>(storage) } {
-                Ok(s) => s
-                    .ctl
-                    .set_reference(Reference {
-                        xi,
-                        feedforward: r[$rho],
-                    })
-                    .map_or_else(config_error_code, |_| DDFL_OK),
-                Err(e) => e,
+            unsafe {
+                with_slot::<$f, $rho, $n, $m, $l>(storage, |s| {
+                    s.ctl
+                        .set_reference(reference)
+                        .map_or_else(config_error_code, |_| DDFL_OK)
+                })
             }
         }
 
