@@ -5,6 +5,7 @@ use common::*;
 use ddfl::core_ctl::{
     Config, ConfigError, Controller, Excitation, Model, Phase, Refusal, SafeAction, Sign,
 };
+use nalgebra::{DMatrix, DVector};
 
 type Paper = Controller<f64, 2, 3, 3, 8>;
 
@@ -229,4 +230,115 @@ fn invalid_configurations_are_typed_errors() {
         // Display is a sentence, not a debug dump.
         assert!(err.to_string().len() > 10);
     }
+}
+
+/// ∇^i y(k) = Σ_q (−1)^q·C(i, q)·y(k−q).
+fn nabla(ys: &[f64], k: usize, i: usize) -> f64 {
+    let mut c = 1.0;
+    let mut s = 0.0;
+    for q in 0..=i {
+        s += if q % 2 == 0 { c } else { -c } * ys[k - q];
+        c = c * (i - q) as f64 / (q + 1) as f64;
+    }
+    s
+}
+
+/// Every field of the certificate against a batch computation on the same
+/// data: the differenced regression of the module docs (an exact
+/// re-parameterisation of 𝒵₀), solved by nalgebra's SVD. An output
+/// disturbance gives the fit a residual, so that the residual and its
+/// term in the error bound are exercised.
+#[test]
+fn certificate_matches_batch_computation() {
+    let t = 0.02;
+    let mut ctl = Paper::new(Config::new(t, gains_for::<2>())).unwrap();
+    let model = Model::<f64, 2, 3, 3>::new(t).unwrap();
+    let mut plant = ExactPlant::<3>::new(&model, [0.5, -0.3, 1.3], 2.0);
+    let (mut ys, mut us) = (Vec::new(), Vec::new());
+    while ctl.phase() == Phase::Exciting && ys.len() < 100 {
+        let y = plant.y() + 1e-3 * (1.7 * ys.len() as f64).sin();
+        let u = ctl.step(y).u;
+        ys.push(y);
+        us.push(u);
+        plant.advance(u);
+    }
+    let cert = *ctl.certificate().expect("the window completed");
+    let (n, l) = (3, 8);
+    assert_eq!((cert.rank, cert.columns, cert.rows), (6, 6, 8));
+    // Row c of the regression is j = n + c (the rows of `hankel`).
+    let a = DMatrix::from_fn(l, 2 * n, |c, r| {
+        let j = n + c;
+        if r < n {
+            nabla(&ys, j - 1, r)
+        } else {
+            us[j - n + (r - n)]
+        }
+    });
+    let target = DVector::from_fn(l, |c, _| nabla(&ys, n + c, n));
+    let theta = a.clone().svd(true, true).solve(&target, 0.0).unwrap();
+    let resid = &target - &a * &theta;
+    let rel = |x: f64, reference: f64| ((x - reference) / reference).abs();
+    // β̂ = θ_last·ρ!/T^ρ; the rounding of the two solvers is ~κ·ε ≈ 1e-12.
+    let beta_batch = theta[2 * n - 1] * 2.0 / (t * t);
+    assert!(
+        rel(cert.beta_hat, beta_batch) < 1e-9,
+        "{} {beta_batch}",
+        cert.beta_hat
+    );
+    // The streamed residual (Σ w·t² of the rotations) against r = t − Aθ.
+    let rms = resid.norm() / (l as f64).sqrt();
+    assert!(
+        resid.norm() > 1e-6 * target.norm(),
+        "the disturbance leaves a residual"
+    );
+    assert!(
+        rel(cert.residual_rms, rms) < 1e-6,
+        "{} {rms}",
+        cert.residual_rms
+    );
+    let relative = resid.norm() / target.norm();
+    assert!(rel(cert.residual_relative, relative) < 1e-6);
+    // ‖Ã‖_F·‖Ã⁺‖_F of the column-equilibrated matrix lies in [κ₂, (2ρ+2)·κ₂].
+    let mut eq = a.clone();
+    for mut col in eq.column_iter_mut() {
+        let norm = col.norm();
+        col /= norm;
+    }
+    // Both Frobenius norms follow from the singular values.
+    let sv = eq.svd(false, false).singular_values;
+    let kappa = sv.max() / sv.min();
+    let frob = sv.norm() * sv.map(|s| 1.0 / s).norm();
+    assert!(
+        rel(cert.condition, frob) < 1e-6,
+        "{} {frob}",
+        cert.condition
+    );
+    assert!(frob >= kappa * (1.0 - 1e-12) && frob <= 6.0 * kappa);
+    // The error bound against its documented formula, from the batch QR:
+    // (‖δt‖ + Σ|θ_c|·‖δA_c‖ + ‖R⁻¹e_last‖·‖δA‖_F·‖r‖) / |z_last|, with
+    // δy = ε·max|y| (over the y(j−1), y(j) of the rows) amplified by 2^i in
+    // ∇^i, and (2ρ+2)·ε per column norm.
+    let eps = f64::EPSILON;
+    let ne = eps * (2 * n) as f64;
+    let y_max = ys[n - 1..n + l].iter().fold(0.0f64, |m, y| m.max(y.abs()));
+    let dy = eps * y_max * (l as f64).sqrt();
+    let (mut data, mut da2) = (ne * target.norm() + dy * 2f64.powi(n as i32), 0.0);
+    for c in 0..2 * n {
+        let da = if c < n { dy * 2f64.powi(c as i32) } else { 0.0 } + ne * a.column(c).norm();
+        data += theta[c].abs() * da;
+        da2 += da * da;
+    }
+    let r = a.clone().qr().r();
+    let mut e_last = DVector::zeros(2 * n);
+    e_last[2 * n - 1] = 1.0;
+    let w = r.solve_upper_triangular(&e_last).unwrap();
+    let z_last = (r[(2 * n - 1, 2 * n - 1)] * theta[2 * n - 1]).abs();
+    let bound = (data + w.norm() * da2.sqrt() * resid.norm()) / z_last;
+    assert!(
+        rel(cert.error_bound, bound) < 1e-6,
+        "{} {bound}",
+        cert.error_bound
+    );
+    assert!(cert.error_bound >= rel(cert.beta_hat, beta_batch));
+    assert_eq!(ctl.phase(), Phase::Running);
 }

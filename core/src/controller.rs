@@ -252,9 +252,9 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// the status. Equivalent to [`Controller::output`] followed by
     /// [`Controller::update`].
     ///
-    /// Contract: bounded time (no data-dependent loop, at most one Givens
-    /// sweep of the regression, or one O(ρ·m) fold at the hand-over), no
-    /// allocation, no panic. A NaN/±∞ or implausible `y` is rejected: the
+    /// Contract: bounded time (no data-dependent loop; at most one
+    /// square-root-free Givens row of the regression, or, at the hand-over,
+    /// the certificate and one O(ρ·m) fold), no allocation, no panic. A NaN/±∞ or implausible `y` is rejected: the
     /// safe action is output and the window is not polluted. The returned u
     /// is always finite and inside the limits.
     #[inline]
@@ -265,6 +265,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
 
     /// [`Controller::step`] for a sample the caller knows is missing (e.g.
     /// ADC overrun): handled like a rejected sample.
+    #[inline]
     pub fn step_missed(&mut self) -> Output<F, RHO> {
         self.output_missed();
         self.update()
@@ -285,6 +286,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     }
 
     /// The minimum-latency half of [`Controller::step_missed`].
+    #[inline]
     pub fn output_missed(&mut self) -> F {
         if self.pending.is_some() {
             self.update();
@@ -387,54 +389,92 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// Without a preceding [`Controller::output`] it only reports the status.
     #[inline]
     pub fn update(&mut self) -> Output<F, RHO> {
-        let Some(p) = self.pending.take() else {
+        if self.pending.is_none() {
             return Output {
                 u: self.u_last,
                 phase: self.phase(),
                 estimate: None,
                 fault: None,
             };
-        };
+        }
+        // The pending sample is taken by the phase's function, so that the
+        // caller's frame holds no copy of it.
+        match self.state {
+            State::Running(_) => self.update_running(),
+            State::Exciting { complete: true, .. } => self.hand_over(),
+            _ => self.update_identifying(),
+        }
+    }
+
+    /// Takes the pending sample (the three callers run only with one).
+    #[inline(always)]
+    fn take_pending(&mut self) -> Pending<F> {
+        self.pending.take().unwrap_or(Pending {
+            y: None,
+            u: self.u_last,
+            fault: None,
+        })
+    }
+
+    /// [`Controller::update`] in the running (or recovering) phase: ξ̂, α̂
+    /// and the terms of the next sample.
+    #[inline(never)]
+    fn update_running(&mut self) -> Output<F, RHO> {
+        let p = self.take_pending();
         let mut fault = p.fault;
         let mut estimate = None;
         let mut y = p.y;
-        match &mut self.state {
-            State::Exciting { ident, samples, .. } => {
-                if usize::from(ident.rows()) < L {
-                    let inputs = self.window.inputs_oldest_first::<N>();
-                    ident.push(y, &inputs, usize::from(self.window.inputs) >= N);
-                }
-                *samples = samples.saturating_add(1);
-            }
-            State::Running(r) => {
-                if let (Some(yk), true) = (y, r.ready && fault.is_none()) {
-                    let x = r.estimate(&self.model, yk, self.window.y[0]);
-                    if x.iter().all(|v| v.is_finite()) {
-                        let mut xi = [F::zero(); RHO];
-                        for (a, b) in xi.iter_mut().zip(x.iter()) {
-                            *a = *b;
-                        }
-                        estimate = Some(Estimate {
-                            xi,
-                            alpha: x[N - 1],
-                        });
-                    } else {
-                        fault = Some(SampleFault::Anomaly);
-                        self.diagnostics.anomalies = self.diagnostics.anomalies.saturating_add(1);
-                        self.diagnostics.anomaly_latched = true;
-                        y = None;
+        if let State::Running(r) = &mut self.state {
+            if let (Some(yk), true) = (y, r.ready && fault.is_none()) {
+                let x = r.estimate(&self.model, yk, self.window.y[0]);
+                if x.iter().all(|v| v.is_finite()) {
+                    let mut xi = [F::zero(); RHO];
+                    for (a, b) in xi.iter_mut().zip(x.iter()) {
+                        *a = *b;
                     }
+                    estimate = Some(Estimate {
+                        xi,
+                        alpha: x[N - 1],
+                    });
+                } else {
+                    fault = Some(SampleFault::Anomaly);
+                    self.diagnostics.anomalies = self.diagnostics.anomalies.saturating_add(1);
+                    self.diagnostics.anomaly_latched = true;
+                    y = None;
                 }
             }
-            State::Refused(_) => {}
+            self.window.push(y, p.u);
+            r.prepare(&self.model, &self.window);
         }
-        self.window.push(y, p.u);
-        self.advance();
         Output {
             u: p.u,
             phase: self.phase(),
             estimate,
             fault,
+        }
+    }
+
+    /// [`Controller::update`] while exciting (one regression row, the phase
+    /// transitions, the hand-over) or refused. Out of line: its temporaries
+    /// stay off the stack of the running phase, and the running phase's
+    /// stay off its own.
+    #[inline(never)]
+    fn update_identifying(&mut self) -> Output<F, RHO> {
+        let p = self.take_pending();
+        if let State::Exciting { ident, samples, .. } = &mut self.state {
+            if usize::from(ident.rows()) < L {
+                let inputs = self.window.inputs_oldest_first::<N>();
+                ident.push(p.y, &inputs, usize::from(self.window.inputs) >= N);
+            }
+            *samples = samples.saturating_add(1);
+        }
+        self.window.push(p.y, p.u);
+        self.advance();
+        Output {
+            u: p.u,
+            phase: self.phase(),
+            estimate: None,
+            fault: p.fault,
         }
     }
 
@@ -453,7 +493,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         self.update()
     }
 
-    /// Phase transitions and preparation of the next sample.
+    /// Phase transitions of the identification window.
     #[inline(always)]
     fn advance(&mut self) {
         match &mut self.state {
@@ -464,42 +504,73 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
                 complete,
             } => {
                 // The sample that completes the l rows keeps exciting; the next
-                // one certifies and folds, so the two costs fall on two samples.
+                // one certifies and folds ([`Self::hand_over`]), so the two
+                // costs fall on two samples.
                 if usize::from(ident.rows()) >= L && !*complete {
                     *complete = true;
                     *next_u = self.source.next_sample(&self.config.excitation);
-                } else if *complete {
-                    self.hand_over();
                 } else if *samples >= self.config.acceptance.max_excitation_samples {
                     self.state = State::Refused(Refusal::ExcitationTimeout);
                 } else {
                     *next_u = self.source.next_sample(&self.config.excitation);
                 }
             }
-            State::Running(r) => r.prepare(&self.model, &self.window),
-            State::Refused(_) => {}
+            State::Running(_) | State::Refused(_) => {}
         }
     }
 
-    /// Certifies β̂ and switches to running (or refused). Out of line and
-    /// cold: it runs once per window, and its temporaries stay off the stack
-    /// of the per-sample path.
+    /// [`Controller::update`] of the sample after the window completed:
+    /// records it, certifies β̂ and switches to running (or refused). Out of
+    /// line and cold: it runs once per window, and its stages run one after
+    /// the other, so the stack holds one at a time.
     #[cold]
     #[inline(never)]
-    fn hand_over(&mut self) {
-        let State::Exciting { ident, .. } = &mut self.state else {
-            return;
-        };
-        let (cert, refusal) = ident.certify(self.model.inv_gamma0, &self.config.acceptance);
-        self.certificate = Some(cert);
-        if let Some(r) = refusal {
-            self.state = State::Refused(r);
-            return;
+    fn hand_over(&mut self) -> Output<F, RHO> {
+        let p = self.take_pending();
+        if let State::Exciting { samples, .. } = &mut self.state {
+            *samples = samples.saturating_add(1);
         }
-        let (q, c) = law_coefficients(&self.config, cert.beta_hat);
+        self.window.push(p.y, p.u);
+        let fault = p.fault;
+        if let Some(beta_hat) = self.certify() {
+            self.fold(beta_hat);
+        }
+        Output {
+            // The u just recorded (read back, so that no float is held
+            // across the stages).
+            u: self.window.u[0],
+            phase: self.phase(),
+            estimate: None,
+            fault,
+        }
+    }
+
+    /// The certificate of the completed window; β̂ if accepted, otherwise
+    /// the controller is left refused.
+    #[inline(always)]
+    fn certify(&mut self) -> Option<F> {
+        let State::Exciting { ident, .. } = &mut self.state else {
+            return None;
+        };
+        let cert = self.certificate.insert(Certificate::empty());
+        let refusal = ident.certify(self.model.inv_gamma0, &self.config.acceptance, cert);
+        match refusal {
+            Some(r) => {
+                self.state = State::Refused(r);
+                None
+            }
+            None => Some(cert.beta_hat),
+        }
+    }
+
+    /// Switches to running with the law folded for `beta_hat` and the terms
+    /// of the next sample prepared.
+    #[inline(never)]
+    fn fold(&mut self, beta_hat: F) {
+        let (q, c) = law_coefficients(&self.config, beta_hat);
         self.state = State::Running(Reconstruction::empty());
         if let State::Running(r) = &mut self.state {
-            r.init(&self.model, cert.beta_hat, &q, c);
+            r.init(&self.model, beta_hat, &q, c);
             r.prepare(&self.model, &self.window);
         }
     }

@@ -15,10 +15,14 @@
 //! zero. This is what keeps `f32` usable.
 //!
 //! **Streaming.** Each regression row is rotated into an upper-triangular
-//! factor R of size (2ρ+2) × (2ρ+2) by Givens rotations (2ρ+2 rotations per
-//! row, one `hypot` each), so every excitation sample costs the same fixed
-//! amount, and the l rows need no storage. The u(j−1) column is ordered last,
-//! so its coefficient is the first step of back substitution: one division.
+//! factor R of size (2ρ+2) × (2ρ+2) by square-root-free Givens rotations
+//! (Gentleman 1973; the `includ` update of Miller's AS 274): R = D^{1/2}·R̄
+//! with R̄ unit upper triangular and D = diag(d), so a row costs 2ρ+2
+//! divisions and no square root, every excitation sample costs the same
+//! fixed amount, and the l rows need no storage. R itself (2ρ+2 square
+//! roots) is formed once, by [`Identification::certify`]. The u(j−1) column
+//! is ordered last, so its coefficient is the first step of back
+//! substitution: one division.
 
 use crate::{Real, Refusal};
 
@@ -81,86 +85,106 @@ pub struct Certificate<F> {
     pub beta_hat: F,
 }
 
-/// One Givens rotation zeroing `a` into the pivot `r`; returns (c, s).
+impl<F: Real> Certificate<F> {
+    /// Nothing certified yet (overwritten by [`Identification::certify`]).
+    pub(crate) fn empty() -> Self {
+        Self {
+            rank: 0,
+            columns: 0,
+            rows: 0,
+            condition: F::infinity(),
+            residual_rms: F::infinity(),
+            residual_relative: F::infinity(),
+            error_bound: F::infinity(),
+            beta_hat: F::nan(),
+        }
+    }
+}
+
+/// One column of a square-root-free Givens rotation of the row (weight
+/// `w`, entry `x`) into the pivot of weight `d`: updates `d` and `w`, returns
+/// (c̄, s̄) for [`sqrt_free_rotate`]. A zero pivot weight and a zero entry
+/// leave everything as it is; an overflowing weight (|x| beyond ~1e19 in
+/// f32) makes the factor non-finite, and the window is then refused.
 #[inline(always)]
-fn givens<F: Real>(r: &mut F, a: &mut F) -> (F, F) {
-    // √(r² + a²) directly while the squares can neither overflow nor
-    // underflow (|x| in [2^-60, 2^60] for f32 and f64 alike); scaled
-    // otherwise.
-    let (lo, hi) = (
-        F::from_f64(8.673617379884035e-19),
-        F::from_f64(1.152921504606847e18),
-    );
-    let m = r.abs().max(a.abs());
-    let n = r.abs().min(a.abs());
-    let h = if m < hi && (n > lo || n == F::zero()) {
-        (*r * *r + *a * *a).sqrt()
-    } else if m > F::zero() {
-        // Scaled: n/m ≤ 1, so nothing overflows (and no f64 inside, unlike
-        // libm's hypotf).
-        let q = n / m;
-        m * (F::one() + q * q).sqrt()
-    } else {
-        F::zero()
-    };
-    if h > F::zero() {
-        let (c, s) = (*r / h, *a / h);
-        *r = h;
-        *a = F::zero();
-        (c, s)
+fn sqrt_free_pivot<F: Real>(d: &mut F, w: &mut F, x: F) -> (F, F) {
+    let wx = *w * x;
+    let dp = *d + wx * x;
+    if dp > F::zero() {
+        let inv = F::one() / dp;
+        let c = *d * inv;
+        *w = *w * c;
+        *d = dp;
+        (c, wx * inv)
     } else {
         (F::one(), F::zero())
     }
 }
 
-/// Applies the rotation (c, s) to the pair of rows (r, a).
+/// Applies (c̄, s̄) with the row's pivot entry `x` to the pairs (r̄, a) of
+/// the pivot row and the rest of the regression row.
 #[inline(always)]
-fn rotate<'a, F: Real>(c: F, s: F, pairs: impl Iterator<Item = (&'a mut F, &'a mut F)>) {
-    for (x, y) in pairs {
-        let (rx, ay) = (*x, *y);
-        *x = c * rx + s * ay;
-        *y = c * ay - s * rx;
+fn sqrt_free_rotate<'a, F: Real>(
+    c: F,
+    s: F,
+    x: F,
+    pairs: impl Iterator<Item = (&'a mut F, &'a mut F)>,
+) {
+    for (r, a) in pairs {
+        let ak = *a;
+        *a = ak - x * *r;
+        *r = c * *r + s * ak;
     }
 }
 
-/// Inverts an upper-triangular matrix with non-zero diagonal in place
-/// (LAPACK's trti2: column j of the inverse from the already inverted
-/// leading block and the original column j).
-fn invert_upper_in_place<F: Real, const N: usize>(r: &mut [[F; N]; N]) {
-    for j in 0..N {
-        r[j][j] = F::one() / r[j][j];
-        let ajj = -r[j][j];
+/// Inverts a unit upper-triangular matrix in place. The diagonal is
+/// implicit: its storage (which holds the weights d) is neither read nor
+/// written. Column j of the inverse comes from the already inverted leading
+/// block and the original column j (LAPACK's trti2, unit diagonal); no
+/// division.
+#[inline(always)]
+fn invert_unit_upper_in_place<F: Real, const N: usize>(r: &mut [[F; N]; N]) {
+    for j in 1..N {
         for i in 0..j {
-            let mut s = F::zero();
-            for k in i..j {
+            let mut s = r[i][j];
+            for k in (i + 1)..j {
                 s = s + r[i][k] * r[k][j];
             }
-            r[i][j] = s * ajj;
+            r[i][j] = -s;
         }
     }
 }
 
-/// x = R⁻¹b for upper-triangular R with non-zero diagonal.
-fn back_substitute<F: Real, const N: usize>(r: &[[F; N]; N], b: &[F; N]) -> [F; N] {
-    let mut x = [F::zero(); N];
+/// b ← U⁻¹b for a unit upper-triangular U (implicit diagonal); no division.
+#[inline(always)]
+fn unit_back_substitute<F: Real, const N: usize>(u: &[[F; N]; N], b: &mut [F; N]) {
     for i in (0..N).rev() {
         let mut s = b[i];
         for k in (i + 1)..N {
-            s = s - r[i][k] * x[k];
+            s = s - u[i][k] * b[k];
         }
-        x[i] = s / r[i][i];
+        b[i] = s;
     }
-    x
 }
 
-fn frob2<F: Real, const N: usize>(a: &[[F; N]; N]) -> F {
-    a.iter().flatten().fold(F::zero(), |s, &x| s + x * x)
+/// Square roots of `v` in place. The certificate's stages gather their
+/// square roots in memory and take them in this one call, so that no float
+/// of theirs is live across a call (and their frames need no callee-saved
+/// floating-point registers).
+#[inline(never)]
+fn sqrt_in_place<F: Real>(v: &mut [F]) {
+    for x in v.iter_mut() {
+        *x = x.sqrt();
+    }
 }
 
 /// The streaming least-squares state of the β regression (2ρ+2 unknowns),
 /// `N = ρ + 1`. R = [[R₁₁, R₁₂], [0, R₂₂]] is kept in N × N blocks.
 #[derive(Clone, Copy, Debug)]
 pub struct Identification<F, const N: usize> {
+    /// The factor in blocks. While streaming it holds R̄ (strictly upper
+    /// part) with the weights d on the diagonal, and z̄; [`Self::certify`]
+    /// turns it into R = D^{1/2}·R̄ and z = D^{1/2}·z̄.
     r11: [[F; N]; N],
     r12: [[F; N]; N],
     r22: [[F; N]; N],
@@ -213,7 +237,8 @@ impl<F: Real, const N: usize> Identification<F, N> {
     /// valid and the inputs are known; a rejected sample thus drops the ρ+2
     /// rows that would contain it, and the window continues.
     ///
-    /// Fixed cost: (ρ+1)(ρ+2)/2 differences and 2ρ+2 Givens rotations.
+    /// Fixed cost: (ρ+1)(ρ+2)/2 differences and 2ρ+2 square-root-free
+    /// Givens rotations (2ρ+2 divisions, no square root).
     pub fn push(&mut self, y: Option<F>, inputs: &[F; N], inputs_known: bool) {
         let Some(y) = y else {
             self.y_run = 0;
@@ -235,183 +260,97 @@ impl<F: Real, const N: usize> Identification<F, N> {
         self.y_run = self.y_run.saturating_add(1);
     }
 
+    #[inline(always)]
     fn add_row(&mut self, a: &mut [F; N], inputs: &[F; N], mut t: F, y: F) {
         let mut b = *inputs;
-        self.y_abs_max = self.y_abs_max.max(y.abs()).max(a[0].abs());
-        for (i, (row11, row12)) in self.r11.iter_mut().zip(self.r12.iter_mut()).enumerate() {
-            let (c, s) = givens(&mut row11[i], &mut a[i]);
-            rotate(c, s, row11.iter_mut().zip(a.iter_mut()).skip(i + 1));
-            rotate(c, s, row12.iter_mut().zip(b.iter_mut()));
-            rotate(c, s, core::iter::once((&mut self.z1[i], &mut t)));
+        let mut w = F::one();
+        self.y_abs_max = self.y_abs_max.max(y.fabs()).max(a[0].fabs());
+        for i in 0..N {
+            let x = a[i];
+            let (c, s) = sqrt_free_pivot(&mut self.r11[i][i], &mut w, x);
+            let row = &mut self.r11[i];
+            sqrt_free_rotate(c, s, x, row.iter_mut().zip(a.iter_mut()).skip(i + 1));
+            sqrt_free_rotate(c, s, x, self.r12[i].iter_mut().zip(b.iter_mut()));
+            sqrt_free_rotate(c, s, x, core::iter::once((&mut self.z1[i], &mut t)));
         }
-        for (i, row22) in self.r22.iter_mut().enumerate() {
-            let (c, s) = givens(&mut row22[i], &mut b[i]);
-            rotate(c, s, row22.iter_mut().zip(b.iter_mut()).skip(i + 1));
-            rotate(c, s, core::iter::once((&mut self.z2[i], &mut t)));
+        for i in 0..N {
+            let x = b[i];
+            let (c, s) = sqrt_free_pivot(&mut self.r22[i][i], &mut w, x);
+            let row = &mut self.r22[i];
+            sqrt_free_rotate(c, s, x, row.iter_mut().zip(b.iter_mut()).skip(i + 1));
+            sqrt_free_rotate(c, s, x, core::iter::once((&mut self.z2[i], &mut t)));
         }
-        self.ss_res = self.ss_res + t * t;
+        self.ss_res = self.ss_res + w * t * t;
         self.rows = self.rows.saturating_add(1);
     }
 
-    /// ‖R̃‖_F·‖R̃⁻¹‖_F of the column-equilibrated factor R̃ = R·diag(1/‖col‖),
-    /// in place (R is overwritten):
-    /// [[A, B], [0, C]]⁻¹ = [[A⁻¹, −A⁻¹BC⁻¹], [0, C⁻¹]].
-    fn equilibrated_condition(&mut self, norms: &[[F; N]; 2]) -> F {
-        for row in self.r11.iter_mut() {
-            for (x, n) in row.iter_mut().zip(norms[0].iter()) {
-                *x = *x / *n;
-            }
+    /// ‖column c‖² of 𝒵₀ in the y block and in the u block, from D and
+    /// R̄ (rotations preserve column norms: ‖𝒵₀e_c‖² = ‖D^{1/2}R̄e_c‖² =
+    /// Σ_k d_k·r̄_kc²). Reads R̄, so it is called before the inversion.
+    #[inline(always)]
+    fn column_norms2(&self, c: usize) -> (F, F) {
+        let mut sa = self.r11[c][c];
+        let mut sb = self.r22[c][c];
+        for k in 0..c {
+            sa = sa + self.r11[k][k] * self.r11[k][c] * self.r11[k][c];
+            sb = sb + self.r22[k][k] * self.r22[k][c] * self.r22[k][c];
         }
-        for (rb, rc) in self.r12.iter_mut().zip(self.r22.iter_mut()) {
-            for ((x, y), n) in rb.iter_mut().zip(rc.iter_mut()).zip(norms[1].iter()) {
-                *x = *x / *n;
-                *y = *y / *n;
-            }
+        for k in 0..N {
+            sb = sb + self.r11[k][k] * self.r12[k][c] * self.r12[k][c];
         }
-        let norm_r = frob2(&self.r11) + frob2(&self.r12) + frob2(&self.r22);
-        invert_upper_in_place(&mut self.r22);
-        // B ← B·C⁻¹, row by row (descending j reads only b[0..=j]).
-        for b in self.r12.iter_mut() {
-            for j in (0..N).rev() {
-                let mut s = F::zero();
-                for k in 0..j + 1 {
-                    s = s + b[k] * self.r22[k][j];
-                }
-                b[j] = s;
-            }
-        }
-        // B ← A⁻¹·B, column by column by back substitution.
-        for c in 0..N {
-            for i in (0..N).rev() {
-                let mut s = self.r12[i][c];
-                for k in (i + 1)..N {
-                    s = s - self.r11[i][k] * self.r12[k][c];
-                }
-                self.r12[i][c] = s / self.r11[i][i];
-            }
-        }
-        invert_upper_in_place(&mut self.r11);
-        let norm_ri = frob2(&self.r11) + frob2(&self.r12) + frob2(&self.r22);
-        (norm_r * norm_ri).sqrt()
+        (sa, sb)
     }
 
-    /// Solves R·[x₁; x₂] = [b₁; b₂] by block back substitution (pivots
-    /// non-zero: called only after the rank test).
-    fn solve(&self, b1: &[F; N], b2: &[F; N]) -> ([F; N], [F; N]) {
-        let x2 = back_substitute(&self.r22, b2);
-        let mut rhs = *b1;
-        for (r, row) in rhs.iter_mut().zip(self.r12.iter()) {
-            *r = *r
-                - row
-                    .iter()
-                    .zip(x2.iter())
-                    .fold(F::zero(), |s, (a, b)| s + *a * *b);
+    /// ‖target‖² = ‖z‖² + Σ residual², z = D^{1/2}·z̄.
+    #[inline(always)]
+    fn target_ss(&self) -> F {
+        let mut s = self.ss_res;
+        for i in 0..N {
+            s = s
+                + self.r11[i][i] * self.z1[i] * self.z1[i]
+                + self.r22[i][i] * self.z2[i] * self.z2[i];
         }
-        (back_substitute(&self.r11, &rhs), x2)
+        s
     }
 
-    /// The certificate of the rows so far, and the refusal if the data do
-    /// not support a β̂ (`inv_gamma0` = ρ!/T^ρ).
+    /// The certificate of the rows so far, written to `cert`, and the
+    /// refusal if the data do not support a β̂ (`inv_gamma0` = ρ!/T^ρ).
     ///
-    /// Fixed cost: two N×N triangular inversions and two N×N products,
-    /// computed in place on the factor (which is consumed: the regression
-    /// cannot take more rows afterwards), so no N×N temporaries are on the
-    /// stack. Divides only by pivots that passed the rank test.
+    /// Everything is computed from D, R̄ and z̄ as streamed: θ solves
+    /// R̄θ = z̄, so β̂ = z̄_last·ρ!/T^ρ needs no square root and no
+    /// division. Fixed cost: 2ρ+9 square roots, 2ρ+6 divisions, two unit
+    /// triangular inversions and two N×N products, in place on the factor
+    /// (which is consumed: the regression cannot take more rows
+    /// afterwards). The work is a sequence of out-of-line stages that keep
+    /// their results in `self` and `cert`, so the stack holds one stage at a
+    /// time; a stage's square roots are taken in one call to a leaf.
+    #[inline(always)]
     pub fn certify(
         &mut self,
         inv_gamma0: F,
         acc: &Acceptance<F>,
-    ) -> (Certificate<F>, Option<Refusal>) {
-        let eps = F::epsilon();
-        let rows = F::from_u32(u32::from(self.rows.max(1)));
-        // Rotations preserve column norms: ‖𝒵₀ column c‖ = ‖R column c‖, and
-        // ‖target‖² = ‖z‖² + Σ residual².
-        let mut norms = [[F::zero(); N]; 2];
-        for c in 0..N {
-            let mut sa = F::zero();
-            let mut sb = F::zero();
-            for k in 0..N {
-                sa = sa + self.r11[k][c] * self.r11[k][c];
-                sb = sb + self.r12[k][c] * self.r12[k][c] + self.r22[k][c] * self.r22[k][c];
-            }
-            norms[0][c] = sa.sqrt();
-            norms[1][c] = sb.sqrt();
+        cert: &mut Certificate<F>,
+    ) -> Option<Refusal> {
+        self.summarize(acc, cert);
+        if cert.rank < cert.columns {
+            return Some(Refusal::RankDeficient {
+                rank: cert.rank,
+                columns: cert.columns,
+            });
         }
-        let ss_target = self
-            .z1
-            .iter()
-            .chain(self.z2.iter())
-            .fold(self.ss_res, |s, &z| s + z * z);
-        let independent = |d: F, n: F| d.abs() > acc.rank_tolerance * n && n > F::zero();
-        let mut rank = 0u8;
-        for i in 0..N {
-            rank += u8::from(independent(self.r11[i][i], norms[0][i]));
-            rank += u8::from(independent(self.r22[i][i], norms[1][i]));
-        }
-        let columns = (2 * N) as u8;
-        let residual_rms = (self.ss_res / rows).sqrt();
-        let target_rms = (ss_target / rows).sqrt();
-        let residual_relative = if target_rms > F::zero() {
-            residual_rms / target_rms
-        } else {
-            F::infinity()
-        };
-        let mut cert = Certificate {
-            rank,
-            columns,
-            rows: self.rows,
-            condition: F::infinity(),
-            residual_rms,
-            residual_relative,
-            error_bound: F::infinity(),
-            beta_hat: F::nan(),
-        };
-        if rank < columns {
-            return (cert, Some(Refusal::RankDeficient { rank, columns }));
-        }
-        // θ by back substitution, and w = R⁻¹·e_last (for the residual term).
-        let (t1, t2) = self.solve(&self.z1, &self.z2);
-        let mut e_last = [F::zero(); N];
-        e_last[N - 1] = F::one();
-        let (w1, w2) = self.solve(&[F::zero(); N], &e_last);
-        let beta_hat = t2[N - 1] * inv_gamma0;
-        // First-order bound on |δθ_last|/|θ_last| (θ_last = z_last/R_ll and the
-        // last row of R⁻¹ is e_lastᵀ/R_ll, so e_lastᵀA⁺ has norm 1/|R_ll|):
-        // (‖δt‖ + Σ|θ_c|·‖δA_c‖ + ‖R⁻¹e_last‖·‖δA‖_F·‖r‖) / |z_last|,
-        // with δy = max(ε·max|y|, resolution) per entry amplified by 2^i in ∇^i,
-        // plus the solver's rounding (2ρ+2)·ε per column norm.
-        let dy = (eps * self.y_abs_max).max(acc.y_resolution);
-        let sqrt_l = rows.sqrt();
-        let ne = eps * F::from_f64((2 * N) as f64);
-        let two = F::from_f64(2.0);
-        let mut amp = F::one();
-        let mut sum_dtheta = F::zero();
-        let mut da_f2 = F::zero();
-        for i in 0..N {
-            let da_y = sqrt_l * amp * dy + ne * norms[0][i];
-            let da_u = ne * norms[1][i];
-            sum_dtheta = sum_dtheta + t1[i].abs() * da_y + t2[i].abs() * da_u;
-            da_f2 = da_f2 + da_y * da_y + da_u * da_u;
-            amp = amp * two;
-        }
-        let dt = sqrt_l * amp * dy + ne * ss_target.sqrt();
-        let w_norm = (w1
-            .iter()
-            .chain(w2.iter())
-            .fold(F::zero(), |s, &v| s + v * v))
-        .sqrt();
-        let residual_term = w_norm * da_f2.sqrt() * self.ss_res.sqrt();
-        let error_bound = (dt + sum_dtheta + residual_term) / self.z2[N - 1].abs();
-        let condition = self.equilibrated_condition(&norms);
-        cert.condition = condition;
-        cert.error_bound = error_bound;
-        cert.beta_hat = beta_hat;
-        let refusal = if !(beta_hat.is_finite() && condition.is_finite() && error_bound.is_finite())
-        {
+        // Scalars pass between the stages by reference or straight from one
+        // call into the next, so that none is live across a call here.
+        let da_f2 = self.estimate(&inv_gamma0, acc, cert);
+        let mut r = self.condition(da_f2);
+        sqrt_in_place(&mut r);
+        cert.condition = r[0];
+        cert.error_bound = cert.error_bound + r[1];
+        let (beta_hat, condition, error_bound) = (cert.beta_hat, cert.condition, cert.error_bound);
+        if !(beta_hat.is_finite() && condition.is_finite() && error_bound.is_finite()) {
             Some(Refusal::NotFinite)
         } else if error_bound > acc.max_error_bound {
             Some(Refusal::IllConditioned)
-        } else if beta_hat.abs() < acc.beta_min {
+        } else if beta_hat.fabs() < acc.beta_min {
             Some(Refusal::BetaTooSmall)
         } else {
             match acc.beta_sign {
@@ -419,7 +358,159 @@ impl<F: Real, const N: usize> Identification<F, N> {
                 Some(Sign::Negative) if beta_hat > F::zero() => Some(Refusal::SignMismatch),
                 _ => None,
             }
+        }
+    }
+
+    /// The numerical rank and the residuals, into `cert`. Column c is
+    /// independent when R_cc² = d_c > tol²·‖column c‖² (and the column is not
+    /// zero).
+    #[inline(never)]
+    fn summarize(&self, acc: &Acceptance<F>, cert: &mut Certificate<F>) {
+        let tol2 = acc.rank_tolerance * acc.rank_tolerance;
+        let independent = |d: F, n2: F| d > tol2 * n2 && n2 > F::zero();
+        let mut rank = 0u8;
+        for i in 0..N {
+            let (na, nb) = self.column_norms2(i);
+            rank += u8::from(independent(self.r11[i][i], na));
+            rank += u8::from(independent(self.r22[i][i], nb));
+        }
+        let rows = F::from_u32(u32::from(self.rows.max(1)));
+        let mut rms = [self.ss_res / rows, self.target_ss() / rows];
+        sqrt_in_place(&mut rms);
+        let [residual_rms, target_rms] = rms;
+        *cert = Certificate {
+            rank,
+            columns: (2 * N) as u8,
+            rows: self.rows,
+            condition: F::infinity(),
+            residual_rms,
+            residual_relative: if target_rms > F::zero() {
+                residual_rms / target_rms
+            } else {
+                F::infinity()
+            },
+            error_bound: F::infinity(),
+            beta_hat: F::nan(),
         };
-        (cert, refusal)
+    }
+
+    /// β̂ into `cert` (θ solved in place in z̄), the data term of its error
+    /// bound, (‖δt‖ + Σ|θ_c|·‖δA_c‖)/|z_last|, into `cert.error_bound`;
+    /// returns ‖δA‖_F²/z_last² for the residual term.
+    ///
+    /// First-order bound on |δθ_last|/|θ_last| (θ_last = z_last/R_ll and the
+    /// last row of R⁻¹ is e_lastᵀ/R_ll, so e_lastᵀA⁺ has norm 1/|R_ll|):
+    /// (‖δt‖ + Σ|θ_c|·‖δA_c‖ + ‖R⁻¹e_last‖·‖δA‖_F·‖r‖) / |z_last|,
+    /// with δy = max(ε·max|y|, resolution) per entry amplified by 2^i in ∇^i,
+    /// plus the solver's rounding (2ρ+2)·ε per column norm.
+    #[inline(never)]
+    fn estimate(&mut self, inv_gamma0: &F, acc: &Acceptance<F>, cert: &mut Certificate<F>) -> F {
+        let mut norms = [[F::zero(); N]; 2];
+        for c in 0..N {
+            let (na, nb) = self.column_norms2(c);
+            norms[0][c] = na;
+            norms[1][c] = nb;
+        }
+        // √l, ‖target‖, |z_last| = √d_last·|z̄_last|.
+        let d_last = self.r22[N - 1][N - 1];
+        let mut sc = [
+            F::from_u32(u32::from(self.rows.max(1))),
+            self.target_ss(),
+            d_last * self.z2[N - 1] * self.z2[N - 1],
+        ];
+        sqrt_in_place(norms.as_flattened_mut());
+        sqrt_in_place(&mut sc);
+        let [sqrt_l, target_norm, z_last] = sc;
+        // θ = R̄⁻¹z̄ by block back substitution (unit diagonal).
+        unit_back_substitute(&self.r22, &mut self.z2);
+        for i in 0..N {
+            let mut s = self.z1[i];
+            for k in 0..N {
+                s = s - self.r12[i][k] * self.z2[k];
+            }
+            self.z1[i] = s;
+        }
+        unit_back_substitute(&self.r11, &mut self.z1);
+        cert.beta_hat = self.z2[N - 1] * *inv_gamma0;
+        let eps = F::epsilon();
+        let ne = eps * F::from_f64((2 * N) as f64);
+        let dy = (eps * self.y_abs_max).max(acc.y_resolution) * sqrt_l;
+        let two = F::from_f64(2.0);
+        let mut amp = F::one();
+        let mut data_term = ne * target_norm;
+        let mut da_f2 = F::zero();
+        for i in 0..N {
+            let da_y = amp * dy + ne * norms[0][i];
+            let da_u = ne * norms[1][i];
+            data_term = data_term + self.z1[i].fabs() * da_y + self.z2[i].fabs() * da_u;
+            da_f2 = da_f2 + da_y * da_y + da_u * da_u;
+            amp = amp * two;
+        }
+        data_term = data_term + amp * dy;
+        let inv_z = F::one() / z_last;
+        cert.error_bound = data_term * inv_z;
+        da_f2 * inv_z * inv_z
+    }
+
+    /// (‖R̃‖_F·‖R̃⁻¹‖_F)² of the column-equilibrated factor
+    /// R̃ = D^{1/2}·R̄·diag(1/‖col‖) (‖R̃‖_F² = 2ρ+2), and the squared
+    /// residual term ‖R⁻¹e_last‖²·`da_f2`·‖r‖² of the error bound, in place (R̄ becomes S = R̄⁻¹; R̃⁻¹ = diag(‖col‖)·S·D^{−1/2}):
+    /// [[A, B], [0, C]]⁻¹ = [[A⁻¹, −A⁻¹BC⁻¹], [0, C⁻¹]] (the sign of the
+    /// off-diagonal block is dropped: only squares are used). No square
+    /// root; 2ρ+2 divisions.
+    #[inline(never)]
+    fn condition(&mut self, da_f2: F) -> [F; 2] {
+        let mut n2 = [[F::zero(); N]; 2];
+        for c in 0..N {
+            let (na, nb) = self.column_norms2(c);
+            n2[0][c] = na;
+            n2[1][c] = nb;
+        }
+        invert_unit_upper_in_place(&mut self.r22);
+        // B ← B·C⁻¹, row by row (descending j reads only b[0..=j]).
+        for b in self.r12.iter_mut() {
+            for j in (0..N).rev() {
+                let mut s = b[j];
+                for k in 0..j {
+                    s = s + b[k] * self.r22[k][j];
+                }
+                b[j] = s;
+            }
+        }
+        // B ← A⁻¹·B, column by column (unit back substitution).
+        for c in 0..N {
+            for i in (0..N).rev() {
+                let mut s = self.r12[i][c];
+                for k in (i + 1)..N {
+                    s = s - self.r11[i][k] * self.r12[k][c];
+                }
+                self.r12[i][c] = s;
+            }
+        }
+        invert_unit_upper_in_place(&mut self.r11);
+        // ‖R̃⁻¹‖² = Σ ‖col i‖²·s_ij²/d_j over the upper triangle (s_ii = 1),
+        // column by column. Column j of the u block ends, for j = last, as
+        // ‖S·e_last‖², which gives ‖R⁻¹e_last‖² = ‖S·e_last‖²/d_last.
+        let mut fi = F::zero();
+        let mut w2 = F::zero();
+        for j in 0..N {
+            let mut sa = n2[0][j];
+            let mut sb = n2[1][j];
+            let mut wb = F::one();
+            for i in 0..j {
+                sa = sa + n2[0][i] * self.r11[i][j] * self.r11[i][j];
+                sb = sb + n2[1][i] * self.r22[i][j] * self.r22[i][j];
+                wb = wb + self.r22[i][j] * self.r22[i][j];
+            }
+            for i in 0..N {
+                sb = sb + n2[0][i] * self.r12[i][j] * self.r12[i][j];
+                wb = wb + self.r12[i][j] * self.r12[i][j];
+            }
+            let (ia, ib) = (F::one() / self.r11[j][j], F::one() / self.r22[j][j]);
+            fi = fi + sa * ia + sb * ib;
+            w2 = wb * ib;
+        }
+        // ‖R̃‖_F² = 2ρ+2: every column of R̃ has unit norm.
+        [F::from_u32((2 * N) as u32) * fi, w2 * da_f2 * self.ss_res]
     }
 }

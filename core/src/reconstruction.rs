@@ -124,6 +124,7 @@ impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
 
     /// Folds β̂ into the estimator and the law `q·x̄̂ + c` (`q` over the
     /// extended state, `c` constant), in place. Cost O(N·M), at hand-over.
+    #[inline(always)]
     pub(crate) fn init<const RHO: usize>(
         &mut self,
         model: &Model<F, RHO, N, M>,
@@ -142,6 +143,7 @@ impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
     }
 
     /// Re-folds the law `value = q·x̄̂ + c` (O(N·M)).
+    #[inline(always)]
     pub(crate) fn fold_law<const RHO: usize>(
         &mut self,
         model: &Model<F, RHO, N, M>,
