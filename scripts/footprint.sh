@@ -47,16 +47,23 @@ echo
 # Stack: nightly's -Z emit-stack-sizes on our crates (core's precompiled
 # functions carry no entry; the script lists any callee without one).
 (cd ffi && RUSTFLAGS="-Z emit-stack-sizes" cargo +nightly build -q --release --target "$tgt" --target-dir "$work/ss")
-link "$work/ss/$tgt/release/libddfl_ffi.a" "$work/ss.elf" $per_sample
+steps=""
+for v in f32_r1 f32_r2 f32_r3 f64_r1 f64_r2 f64_r3; do steps="$steps ddfl_${v}_step ddfl_${v}_step_missed"; done
+link "$work/ss/$tgt/release/libddfl_ffi.a" "$work/ss.elf" $steps
 "$bin/llvm-readobj" --stack-sizes "$work/ss/$tgt/release/libddfl_ffi.a" > "$work/stack.txt" 2>/dev/null || true
 "$bin/llvm-objdump" -d --no-show-raw-insn "$work/ss.elf" > "$work/dis.txt"
-python3 - "$work/stack.txt" "$work/dis.txt" <<'PY'
+"$bin/llvm-nm" "$work/ss.elf" > "$work/nm.txt"
+"$bin/llvm-nm" --demangle "$work/ss.elf" > "$work/nm_demangled.txt"
+python3 - "$work/stack.txt" "$work/dis.txt" "$work/nm.txt" "$work/nm_demangled.txt" <<'PY'
 import re, sys
+names = {}
+for raw, dem in zip(open(sys.argv[3]), open(sys.argv[4])):
+    names[raw.split(maxsplit=2)[-1].strip()] = dem.split(maxsplit=2)[-1].strip()
 stack = {}
 for m in re.finditer(r"Functions: \[([^\]]*)\]\s*Size: (0x[0-9a-fA-F]+|\d+)", open(sys.argv[1]).read()):
     for f in m.group(1).split(","):
         stack[f.strip()] = int(m.group(2), 0)
-calls, cur, ops = {}, None, {}
+calls, cur, ops, indirect = {}, None, {}, set()
 for line in open(sys.argv[2]):
     h = re.match(r"^[0-9a-f]+ <(.+)>:$", line)
     if h:
@@ -67,29 +74,44 @@ for line in open(sys.argv[2]):
     b = re.search(r"\tbl?x?\s+0x[0-9a-f]+ <([^>+]+)", line) or re.search(r"\tbl\s+[0-9a-f]+ <([^>+]+)", line)
     if b and b.group(1) != cur:
         calls[cur].add(b.group(1))
+    if re.search(r"\tblx\s+r\d", line):
+        indirect.add(cur)
     for op in ("vsqrt.f32", "vdiv.f32", "vsqrt.f64", "vdiv.f64"):
         if "\t" + op in line:
             ops[cur][op] = ops[cur].get(op, 0) + 1
+def short(f):
+    # The demangled path without generic arguments, last segment: `hand_over`.
+    d = names.get(f, f)
+    while re.search(r"<[^<>]*>", d):
+        d = re.sub(r"<[^<>]*>", "", d)
+    return d.rstrip(":").split("::")[-1] or d
 def worst(f, seen=(), skip=()):
-    if any(s in f for s in skip):
+    if short(f) in skip:
         return 0, []
     if f in seen:
-        return float("inf"), [f + " (recursion)"]
+        return float("inf"), [short(f) + " (recursion)"]
     best, path = 0, []
     for g in calls.get(f, ()):
         s, p = worst(g, seen + (f,), skip)
         if s > best:
             best, path = s, p
-    return stack.get(f, 0) + best, [f"{f} ({stack.get(f, '?')} B)"] + path
-short = lambda p: [re.sub(r"^_R\w*?(\d+)([a-z_]+)(?:INt|Cs|E|s_).*$", r"\2", x) for x in p]
+    return stack.get(f, 0) + best, [f"{short(f)} ({stack.get(f, '?')} B)"] + path
+# The hand-over runs once per identification window; the excitation phase
+# runs the regression rows and the excitation source.
+HANDOVER = ("hand_over",)
+IDENT = HANDOVER + ("update_identifying",)
+print("| entry point | worst case (any phase) | excitation + running (no hand-over) | running only |")
+print("|---|---|---|---|")
+for v in ("f32_r1", "f32_r2", "f32_r3", "f64_r1", "f64_r2", "f64_r3"):
+    for e in (f"ddfl_{v}_step", f"ddfl_{v}_step_missed"):
+        cells = [worst(e)[0], worst(e, skip=HANDOVER)[0], worst(e, skip=IDENT)[0]]
+        print(f"| `{e}` | " + " | ".join(f"{c} B" for c in cells) + " |")
+print()
 for entry in ("ddfl_f32_r2_step", "ddfl_f32_r2_step_missed"):
-    s, p = worst(entry)
-    print(f"worst-case stack of {entry}: {s} bytes: " + " -> ".join(p))
-    s, p = worst(entry, skip=("certify", "hand_over"))
-    print(f"  without the hand-over (excitation rows, running): {s} bytes: " + " -> ".join(p))
-    s, p = worst(entry, skip=("certify", "hand_over", "push", "add_row", "next_sample", "normal"))
-    print(f"  running phase only (no identification or excitation callees): {s} bytes: " + " -> ".join(p))
-missing = sorted(f for f in calls if f not in stack)
+    for label, skip in (("worst case", ()), ("excitation + running", HANDOVER), ("running only", IDENT)):
+        s, p = worst(entry, skip=skip)
+        print(f"{entry}, {label}: {s} B = " + " -> ".join(p))
+missing = sorted(short(f) for f in calls if f not in stack)
 print("functions without a stack-size entry (precompiled core/compiler-builtins):", ", ".join(missing) or "none")
 reach, todo = set(), ["ddfl_f32_r2_step"]
 while todo:
@@ -100,6 +122,14 @@ tot = {}
 for f in reach:
     for op, n in ops.get(f, {}).items():
         tot[op] = tot.get(op, 0) + n
-print("functions reachable from ddfl_f32_r2_step:", ", ".join(sorted(reach)))
+print("functions reachable from ddfl_f32_r2_step:", ", ".join(sorted(short(f) for f in reach)))
 print("FPU sqrt/div instructions in that code (static count):", tot or "none")
+every = set()
+for e in [l.split()[-1] for l in open(sys.argv[3]) if l.split()[-1].startswith("ddfl_") and l.split()[-1].endswith(("_step", "_step_missed"))]:
+    todo = [e]
+    while todo:
+        f = todo.pop()
+        if f not in every:
+            every.add(f); todo.extend(calls.get(f, ()))
+print("indirect calls (blx rN) reachable from the step entry points:", ", ".join(sorted(short(f) for f in every & indirect)) or "none (the call graph is complete)")
 PY

@@ -342,3 +342,30 @@ fn certificate_matches_batch_computation() {
     assert!(cert.error_bound >= rel(cert.beta_hat, beta_batch));
     assert_eq!(ctl.phase(), Phase::Running);
 }
+
+/// Outputs so large that the squared row weights of the square-root-free
+/// rotations overflow f32 (|y| ≈ 1e25, squares 1e50) cannot give a β̂: the
+/// window is refused, u stays finite, and a restart on sane data is exact.
+#[test]
+fn overflowing_regression_is_refused_then_recovers() {
+    let t = 0.02f32;
+    let mut ctl = Controller::<f32, 2, 3, 3, 8>::new(Config::new(t, [-20.0, -10.0])).unwrap();
+    for k in 0..40 {
+        let o = ctl.step(1e25 * (k as f32 * 0.7).sin());
+        assert!(o.u.is_finite());
+    }
+    assert!(
+        matches!(ctl.phase(), Phase::Refused(_)),
+        "phase {:?}",
+        ctl.phase()
+    );
+    ctl.restart_excitation();
+    let model = Model::<f64, 2, 3, 3>::new(f64::from(t)).unwrap();
+    let mut plant = ExactPlant::<3>::new(&model, [0.05, -0.03, 0.13], 2.0);
+    for _ in 0..40 {
+        let u = ctl.step(plant.y() as f32).u;
+        plant.advance(f64::from(u));
+    }
+    let beta = f64::from(ctl.beta_hat().expect("accepted after the restart"));
+    assert!((beta - 2.0).abs() < 2e-3, "beta_hat {beta}");
+}
