@@ -2,12 +2,18 @@
 # Footprint of the controller on Cortex-M4F (thumbv7em-none-eabihf):
 # .text/.rodata of the f32 rho = 2 controller (opt-level "s" and 3), its RAM,
 # the worst-case stack of the step, and the slow operations it uses.
-#   bash scripts/footprint.sh
+#   bash scripts/footprint.sh [--check]
+# --check: exit non-zero unless the firmware issue's targets hold (f32 rho=2
+# step code <= 8 KiB .text at opt-level "s", f32 step stack <= 256 bytes
+# for rho = 1..3 in every phase). CI runs it.
 # Needs: rustup target add thumbv7em-none-eabihf (stable and nightly),
 #        rustup component add llvm-tools.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
+check=0
+[ "${1:-}" = "--check" ] && check=1
+failed=0
 bin="$(rustc --print sysroot)/lib/rustlib/x86_64-unknown-linux-gnu/bin"
 tgt=thumbv7em-none-eabihf
 work=$(mktemp -d)
@@ -41,6 +47,8 @@ for profile in release release-o3; do
     link "$lib" "$work/ps.elf" $per_sample
     link "$lib" "$work/all.elf" $everything
     echo "| opt-level $opt | step, step_missed (excitation + identification + running) | $(sizes "$work/ps.elf") |"
+    text=$(sizes "$work/ps.elf" | cut -d' ' -f1)
+    if [ "$profile" = release ] && [ "$text" -gt 8192 ]; then failed=1; fi
     echo "| opt-level $opt | all f32 rho=2 entry points (+ init, status, setters) | $(sizes "$work/all.elf") |"
 done
 echo
@@ -54,8 +62,9 @@ link "$work/ss/$tgt/release/libddfl_ffi.a" "$work/ss.elf" $steps
 "$bin/llvm-objdump" -d --no-show-raw-insn "$work/ss.elf" > "$work/dis.txt"
 "$bin/llvm-nm" "$work/ss.elf" > "$work/nm.txt"
 "$bin/llvm-nm" --demangle "$work/ss.elf" > "$work/nm_demangled.txt"
-python3 - "$work/stack.txt" "$work/dis.txt" "$work/nm.txt" "$work/nm_demangled.txt" <<'PY'
+python3 - "$work/stack.txt" "$work/dis.txt" "$work/nm.txt" "$work/nm_demangled.txt" > "$work/report.txt" <<'PY' || failed=1
 import re, sys
+fail = False
 names = {}
 for raw, dem in zip(open(sys.argv[3]), open(sys.argv[4])):
     names[raw.split(maxsplit=2)[-1].strip()] = dem.split(maxsplit=2)[-1].strip()
@@ -91,7 +100,7 @@ def worst(f, seen=(), skip=()):
     if f in seen:
         return float("inf"), [short(f) + " (recursion)"]
     best, path = 0, []
-    for g in calls.get(f, ()):
+    for g in sorted(calls.get(f, ())):
         s, p = worst(g, seen + (f,), skip)
         if s > best:
             best, path = s, p
@@ -105,6 +114,7 @@ print("|---|---|---|---|")
 for v in ("f32_r1", "f32_r2", "f32_r3", "f64_r1", "f64_r2", "f64_r3"):
     for e in (f"ddfl_{v}_step", f"ddfl_{v}_step_missed"):
         cells = [worst(e)[0], worst(e, skip=HANDOVER)[0], worst(e, skip=IDENT)[0]]
+        fail = fail or (v.startswith("f32") and cells[0] > 256)
         print(f"| `{e}` | " + " | ".join(f"{c} B" for c in cells) + " |")
 print()
 for entry in ("ddfl_f32_r2_step", "ddfl_f32_r2_step_missed"):
@@ -132,4 +142,10 @@ for e in [l.split()[-1] for l in open(sys.argv[3]) if l.split()[-1].startswith("
         if f not in every:
             every.add(f); todo.extend(calls.get(f, ()))
 print("indirect calls (blx rN) reachable from the step entry points:", ", ".join(sorted(short(f) for f in every & indirect)) or "none (the call graph is complete)")
+sys.exit(1 if fail or (every & indirect) else 0)
 PY
+cat "$work/report.txt"
+if [ "$check" = 1 ] && [ "$failed" = 1 ]; then
+    echo "footprint check FAILED: a firmware target (8 KiB .text, 256 B f32 step stack, complete call graph) is missed" >&2
+    exit 1
+fi
