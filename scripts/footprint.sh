@@ -53,16 +53,22 @@ for profile in release release-o3; do
 done
 echo
 # Stack: nightly's -Z emit-stack-sizes on our crates (core's precompiled
-# functions carry no entry; the script lists any callee without one).
-(cd ffi && RUSTFLAGS="-Z emit-stack-sizes" cargo +nightly build -q --release --target "$tgt" --target-dir "$work/ss")
+# functions carry no entry; the script lists any callee without one), for
+# two builds: the C ABI staticlib (what C firmware links) and the firmware
+# example's staticlib (Rust firmware: its TIM2 handler steps through
+# `Shared`; fat LTO over that crate graph inlines differently).
+(cd ffi && RUSTFLAGS="-Z emit-stack-sizes" cargo +nightly build -q --release --target "$tgt" --target-dir "$work/ss" --lib --example firmware)
 steps=""
 for v in f32_r1 f32_r2 f32_r3 f64_r1 f64_r2 f64_r3; do steps="$steps ddfl_${v}_step ddfl_${v}_step_missed"; done
-link "$work/ss/$tgt/release/libddfl_ffi.a" "$work/ss.elf" $steps
-"$bin/llvm-readobj" --stack-sizes "$work/ss/$tgt/release/libddfl_ffi.a" > "$work/stack.txt" 2>/dev/null || true
-"$bin/llvm-objdump" -d --no-show-raw-insn "$work/ss.elf" > "$work/dis.txt"
-"$bin/llvm-nm" "$work/ss.elf" > "$work/nm.txt"
-"$bin/llvm-nm" --demangle "$work/ss.elf" > "$work/nm_demangled.txt"
-python3 - "$work/stack.txt" "$work/dis.txt" "$work/nm.txt" "$work/nm_demangled.txt" > "$work/report.txt" <<'PY' || failed=1
+analyse() { # label, staticlib, entry points...
+    local label=$1 lib=$2; shift 2
+    link "$lib" "$work/ss.elf" "$@"
+    "$bin/llvm-readobj" --stack-sizes "$lib" > "$work/stack.txt" 2>/dev/null || true
+    "$bin/llvm-objdump" -d --no-show-raw-insn "$work/ss.elf" > "$work/dis.txt"
+    "$bin/llvm-nm" "$work/ss.elf" > "$work/nm.txt"
+    "$bin/llvm-nm" --demangle "$work/ss.elf" > "$work/nm_demangled.txt"
+    echo "$label:"
+    LABEL="$label" python3 - "$work/stack.txt" "$work/dis.txt" "$work/nm.txt" "$work/nm_demangled.txt" "$@" <<'PY' || failed=1
 import re, sys
 fail = False
 names = {}
@@ -109,42 +115,46 @@ def worst(f, seen=(), skip=()):
 # runs the regression rows and the excitation source.
 HANDOVER = ("hand_over",)
 IDENT = HANDOVER + ("update_identifying",)
+entries = sys.argv[5:]
 print("| entry point | worst case (any phase) | excitation + running (no hand-over) | running only |")
 print("|---|---|---|---|")
-for v in ("f32_r1", "f32_r2", "f32_r3", "f64_r1", "f64_r2", "f64_r3"):
-    for e in (f"ddfl_{v}_step", f"ddfl_{v}_step_missed"):
-        cells = [worst(e)[0], worst(e, skip=HANDOVER)[0], worst(e, skip=IDENT)[0]]
-        fail = fail or (v.startswith("f32") and cells[0] > 256)
-        print(f"| `{e}` | " + " | ".join(f"{c} B" for c in cells) + " |")
+for e in entries:
+    cells = [worst(e)[0], worst(e, skip=HANDOVER)[0], worst(e, skip=IDENT)[0]]
+    fail = fail or ("f64" not in e and cells[0] > 256)
+    print(f"| `{e}` | " + " | ".join(f"{c} B" for c in cells) + " |")
 print()
-for entry in ("ddfl_f32_r2_step", "ddfl_f32_r2_step_missed"):
-    for label, skip in (("worst case", ()), ("excitation + running", HANDOVER), ("running only", IDENT)):
+for entry in [e for e in entries if e in ("ddfl_f32_r2_step", "TIM2")]:
+    for label, skip in (("worst case", ()), ("hand-over", ("update_identifying", "update_running")), ("excitation + running", HANDOVER), ("running only", IDENT)):
         s, p = worst(entry, skip=skip)
         print(f"{entry}, {label}: {s} B = " + " -> ".join(p))
-missing = sorted(short(f) for f in calls if f not in stack)
-print("functions without a stack-size entry (precompiled core/compiler-builtins):", ", ".join(missing) or "none")
-reach, todo = set(), ["ddfl_f32_r2_step"]
-while todo:
-    f = todo.pop()
-    if f not in reach:
-        reach.add(f); todo.extend(calls.get(f, ()))
-tot = {}
-for f in reach:
-    for op, n in ops.get(f, {}).items():
-        tot[op] = tot.get(op, 0) + n
-print("functions reachable from ddfl_f32_r2_step:", ", ".join(sorted(short(f) for f in reach)))
-print("FPU sqrt/div instructions in that code (static count):", tot or "none")
 every = set()
-for e in [l.split()[-1] for l in open(sys.argv[3]) if l.split()[-1].startswith("ddfl_") and l.split()[-1].endswith(("_step", "_step_missed"))]:
+for e in entries:
     todo = [e]
     while todo:
         f = todo.pop()
         if f not in every:
             every.add(f); todo.extend(calls.get(f, ()))
-print("indirect calls (blx rN) reachable from the step entry points:", ", ".join(sorted(short(f) for f in every & indirect)) or "none (the call graph is complete)")
+missing = sorted(short(f) for f in every if f not in stack)
+print("functions without a stack-size entry (precompiled core/compiler-builtins):", ", ".join(missing) or "none")
+print("indirect calls (blx rN) reachable from the entry points:", ", ".join(sorted(short(f) for f in every & indirect)) or "none (the call graph is complete)")
+if "ddfl_f32_r2_step" in entries:
+    reach, todo = set(), ["ddfl_f32_r2_step"]
+    while todo:
+        f = todo.pop()
+        if f not in reach:
+            reach.add(f); todo.extend(calls.get(f, ()))
+    tot = {}
+    for f in reach:
+        for op, n in ops.get(f, {}).items():
+            tot[op] = tot.get(op, 0) + n
+    print("functions reachable from ddfl_f32_r2_step:", ", ".join(sorted(short(f) for f in reach)))
+    print("FPU sqrt/div instructions in that code (static count):", tot or "none")
+print()
 sys.exit(1 if fail or (every & indirect) else 0)
 PY
-cat "$work/report.txt"
+}
+analyse "C ABI staticlib (ffi/, libddfl_ffi.a)" "$work/ss/$tgt/release/libddfl_ffi.a" $steps
+analyse "Rust firmware example (ffi/examples/firmware.rs, libfirmware.a): TIM2 handler through Shared" "$work/ss/$tgt/release/examples/libfirmware.a" TIM2
 if [ "$check" = 1 ] && [ "$failed" = 1 ]; then
     echo "footprint check FAILED: a firmware target (8 KiB .text, 256 B f32 step stack, complete call graph) is missed" >&2
     exit 1

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Deterministic instruction counts per `step` call, per phase, for the
-# paper's case 1 (rho = 2, m = 3, l = 8, f64): valgrind's callgrind dumps the
+# paper's case 1 (rho = 2, m = 3, l = 8, f64 and f32): valgrind's callgrind dumps the
 # counters after every call of the probe function.
 #   bash scripts/instructions.sh
 set -euo pipefail
@@ -9,7 +9,8 @@ cargo build --release --example instructions
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 (cd "$dir" && valgrind --tool=callgrind --callgrind-out-file="$dir/cg.out" \
-    --collect-atstart=no --toggle-collect='instructions::ddfl_probe_step' --dump-after='instructions::ddfl_probe_step' \
+    --collect-atstart=no --toggle-collect='instructions::ddfl_probe_step*' \
+    --dump-after='instructions::ddfl_probe_step_f64' --dump-after='instructions::ddfl_probe_step_f32' \
     "$OLDPWD/target/release/examples/instructions" 2>"$dir/valgrind.log")
 python3 - "$dir" <<'PY'
 import glob, os, re, statistics, sys
@@ -26,11 +27,13 @@ for f in sorted(glob.glob(os.path.join(d, "cg.out.*")), key=part):
         counts.append(int(m.group(1)))
 if len(counts) != len(phases):
     sys.exit(f"got {len(counts)} dumps for {len(phases)} calls")
-print("| phase | calls | median instructions | max instructions |")
-print("|---|---|---|---|")
-for p in ["excitation", "handover", "running", "fault"]:
-    c = [n for n, q in zip(counts, phases) if q == p]
-    if c:
-        print(f"| {p} | {len(c)} | {int(statistics.median(c))} | {max(c)} |")
-print(f"| all | {len(counts)} | {int(statistics.median(counts))} | {max(counts)} |")
+print("| scalar | phase | calls | median instructions | max instructions |")
+print("|---|---|---|---|---|")
+for scalar in ["f64", "f32"]:
+    for p in ["excitation", "handover", "running", "fault", "refused"]:
+        c = [n for n, q in zip(counts, phases) if q == f"{scalar}:{p}"]
+        if c:
+            print(f"| {scalar} | {p} | {len(c)} | {int(statistics.median(c))} | {max(c)} |")
+    c = [n for n, q in zip(counts, phases) if q.startswith(scalar + ":")]
+    print(f"| {scalar} | all | {len(c)} | {int(statistics.median(c))} | {max(c)} |")
 PY

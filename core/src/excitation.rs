@@ -154,10 +154,15 @@ fn normal_quantile<F: Real>(p: F) -> F {
         let den = (((c(D[0]) * q + c(D[1])) * q + c(D[2])) * q + c(D[3])) * q + F::one();
         num / den
     };
-    if p < p_low {
-        tail((c(-2.0) * p.ln()).sqrt())
-    } else if p > F::one() - p_low {
-        -tail((c(-2.0) * (F::one() - p).ln()).sqrt())
+    if p < p_low || p > F::one() - p_low {
+        // One `ln` and one (inline, correctly rounded) square root for both
+        // tails; the sign flip is exact.
+        let (pt, sign) = if p < p_low {
+            (p, F::one())
+        } else {
+            (F::one() - p, -F::one())
+        };
+        sign * tail((c(-2.0) * pt.ln()).root())
     } else {
         let q = p - c(0.5);
         let r = q * q;
@@ -201,7 +206,9 @@ impl<F: Real> ExcitationSource<F> {
     }
 
     /// The next sample of `shape`; always inside [`Excitation::range`].
-    /// Fixed cost per call (at most one `ln` and one `sqrt`).
+    /// Fixed cost per call (at most one `ln` and one `sqrt`). Out of line,
+    /// so that its frame is not added to its caller's.
+    #[inline(never)]
     pub fn next_sample(&mut self, shape: &Excitation<F>) -> F {
         match *shape {
             Excitation::Gaussian {

@@ -167,14 +167,12 @@ fn unit_back_substitute<F: Real, const N: usize>(u: &[[F; N]; N], b: &mut [F; N]
     }
 }
 
-/// Square roots of `v` in place. The certificate's stages gather their
-/// square roots in memory and take them in this one call, so that no float
-/// of theirs is live across a call (and their frames need no callee-saved
-/// floating-point registers).
-#[inline(never)]
-fn sqrt_in_place<F: Real>(v: &mut [F]) {
+/// Square roots ([`Real::root`]) of `v` in place: one loop, so that a stage
+/// has one copy of the inline f32 square root, whatever number it takes.
+#[inline(always)]
+fn roots_in_place<F: Real>(v: &mut [F]) {
     for x in v.iter_mut() {
-        *x = x.sqrt();
+        *x = x.root();
     }
 }
 
@@ -238,7 +236,9 @@ impl<F: Real, const N: usize> Identification<F, N> {
     /// rows that would contain it, and the window continues.
     ///
     /// Fixed cost: (ρ+1)(ρ+2)/2 differences and 2ρ+2 square-root-free
-    /// Givens rotations (2ρ+2 divisions, no square root).
+    /// Givens rotations (2ρ+2 divisions, no square root). Out of line, so
+    /// that its frame is not added to its caller's.
+    #[inline(never)]
     pub fn push(&mut self, y: Option<F>, inputs: &[F; N], inputs_known: bool) {
         let Some(y) = y else {
             self.y_run = 0;
@@ -323,7 +323,8 @@ impl<F: Real, const N: usize> Identification<F, N> {
     /// (which is consumed: the regression cannot take more rows
     /// afterwards). The work is a sequence of out-of-line stages that keep
     /// their results in `self` and `cert`, so the stack holds one stage at a
-    /// time; a stage's square roots are taken in one call to a leaf.
+    /// time. Square roots are [`Real::root`]: inline for f32, so the stages
+    /// are leaves.
     #[inline(always)]
     pub fn certify(
         &mut self,
@@ -342,7 +343,7 @@ impl<F: Real, const N: usize> Identification<F, N> {
         // call into the next, so that none is live across a call here.
         let da_f2 = self.estimate(&inv_gamma0, acc, cert);
         let mut r = self.condition(da_f2);
-        sqrt_in_place(&mut r);
+        roots_in_place(&mut r);
         cert.condition = r[0];
         cert.error_bound = cert.error_bound + r[1];
         let (beta_hat, condition, error_bound) = (cert.beta_hat, cert.condition, cert.error_bound);
@@ -376,7 +377,7 @@ impl<F: Real, const N: usize> Identification<F, N> {
         }
         let rows = F::from_u32(u32::from(self.rows.max(1)));
         let mut rms = [self.ss_res / rows, self.target_ss() / rows];
-        sqrt_in_place(&mut rms);
+        roots_in_place(&mut rms);
         let [residual_rms, target_rms] = rms;
         *cert = Certificate {
             rank,
@@ -405,21 +406,22 @@ impl<F: Real, const N: usize> Identification<F, N> {
     /// plus the solver's rounding (2ρ+2)·ε per column norm.
     #[inline(never)]
     fn estimate(&mut self, inv_gamma0: &F, acc: &Acceptance<F>, cert: &mut Certificate<F>) -> F {
+        // Column norms, √l, ‖target‖ and |z_last| = √d_last·|z̄_last| (from
+        // z̄ before it becomes θ).
         let mut norms = [[F::zero(); N]; 2];
         for c in 0..N {
             let (na, nb) = self.column_norms2(c);
             norms[0][c] = na;
             norms[1][c] = nb;
         }
-        // √l, ‖target‖, |z_last| = √d_last·|z̄_last|.
         let d_last = self.r22[N - 1][N - 1];
         let mut sc = [
             F::from_u32(u32::from(self.rows.max(1))),
             self.target_ss(),
             d_last * self.z2[N - 1] * self.z2[N - 1],
         ];
-        sqrt_in_place(norms.as_flattened_mut());
-        sqrt_in_place(&mut sc);
+        roots_in_place(norms.as_flattened_mut());
+        roots_in_place(&mut sc);
         let [sqrt_l, target_norm, z_last] = sc;
         // θ = R̄⁻¹z̄ by block back substitution (unit diagonal).
         unit_back_substitute(&self.r22, &mut self.z2);

@@ -19,6 +19,65 @@ pub trait Real:
     /// |x| by clearing the sign bit (`core`'s inline `abs`; num-traits'
     /// `abs` goes through a libm call in `no_std` builds).
     fn fabs(self) -> Self;
+    /// √x, correctly rounded (as IEEE 754 `sqrt`): √(±0) = ±0, √(+∞) = +∞,
+    /// NaN for x < 0 and for NaN. `f32`: computed inline, bit by bit in
+    /// integer arithmetic (fdlibm's algorithm; 25 fixed iterations, no
+    /// call and no data-dependent loop), because libm's `sqrtf` is a
+    /// software call on the Cortex-M4F anyway and a call forces its callers
+    /// to save floating-point registers. `f64`: libm's `sqrt`.
+    fn root(self) -> Self;
+}
+
+/// Correctly rounded √x of an `f32` in integer arithmetic: fdlibm's
+/// `e_sqrtf.c` in round-to-nearest, with the subnormal normalization done
+/// by `leading_zeros` instead of a loop.
+#[inline(always)]
+fn sqrt_f32(x: f32) -> f32 {
+    let bits = x.to_bits();
+    if bits & 0x7f80_0000 == 0x7f80_0000 {
+        // NaN → NaN, +∞ → +∞, −∞ → NaN.
+        return x * x + x;
+    }
+    if bits & 0x7fff_ffff == 0 {
+        return x; // ±0
+    }
+    if bits & 0x8000_0000 != 0 {
+        return f32::NAN;
+    }
+    let mut exp = (bits >> 23) as i32;
+    let mut ix = bits & 0x007f_ffff;
+    if exp == 0 {
+        // Subnormal: shift the leading one into the implicit-bit position.
+        let shift = ix.leading_zeros() - 8;
+        ix <<= shift;
+        exp = 1 - shift as i32;
+    }
+    exp -= 127;
+    ix = (ix & 0x007f_ffff) | 0x0080_0000;
+    if exp & 1 != 0 {
+        ix += ix;
+    }
+    exp >>= 1;
+    // q = √ix bit by bit, 25 result bits (one guard bit for the rounding).
+    ix += ix;
+    let (mut q, mut s) = (0u32, 0u32);
+    let mut r = 0x0100_0000u32;
+    while r != 0 {
+        let t = s + r;
+        if t <= ix {
+            s = t + r;
+            ix -= t;
+            q += r;
+        }
+        ix += ix;
+        r >>= 1;
+    }
+    // Round to nearest (a square root is never exactly halfway).
+    if ix != 0 {
+        q += q & 1;
+    }
+    let out = (q >> 1) as i32 + 0x3f00_0000 + (exp << 23);
+    f32::from_bits(out as u32)
 }
 
 impl Real for f32 {
@@ -38,6 +97,10 @@ impl Real for f32 {
     fn fabs(self) -> Self {
         f32::abs(self)
     }
+    #[inline(always)]
+    fn root(self) -> Self {
+        sqrt_f32(self)
+    }
 }
 
 impl Real for f64 {
@@ -56,5 +119,9 @@ impl Real for f64 {
     #[inline(always)]
     fn fabs(self) -> Self {
         f64::abs(self)
+    }
+    #[inline(always)]
+    fn root(self) -> Self {
+        libm::sqrt(self)
     }
 }

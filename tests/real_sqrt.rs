@@ -1,0 +1,48 @@
+//! The core's inline f32 square root (`Real::root`, used by the
+//! identification certificate) is correctly rounded: bit-identical to the
+//! IEEE 754 `sqrt` of the host (`f32::sqrt`, SSE `sqrtss` on x86-64).
+use ddfl::core_ctl::Real;
+
+fn check(bits: u32) {
+    let x = f32::from_bits(bits);
+    let (ours, ieee) = (x.root(), x.sqrt());
+    assert!(
+        ours.to_bits() == ieee.to_bits() || (ours.is_nan() && ieee.is_nan()),
+        "sqrt({x:e}) [{bits:#010x}]: {ours:e} [{:#010x}] against {ieee:e} [{:#010x}]",
+        ours.to_bits(),
+        ieee.to_bits()
+    );
+}
+
+/// Every 61st bit pattern (a prime stride: all exponents, both signs, NaNs
+/// and a spread of mantissas), all subnormals and the exponent boundaries.
+#[test]
+fn f32_root_is_correctly_rounded() {
+    let mut bits = 0u32;
+    loop {
+        check(bits);
+        match bits.checked_add(61) {
+            Some(b) => bits = b,
+            None => break,
+        }
+    }
+    for b in 0..0x0080_0000u32 {
+        check(b); // +0 and every positive subnormal
+    }
+    for e in 0..=255u32 {
+        for m in [0, 1, 2, 0x3f_ffff, 0x40_0000, 0x7f_fffe, 0x7f_ffff] {
+            check((e << 23) | m);
+            check(0x8000_0000 | (e << 23) | m);
+        }
+    }
+}
+
+/// All 2^32 patterns (about a minute in release):
+/// `cargo test --release --test real_sqrt -- --ignored`.
+#[test]
+#[ignore]
+fn f32_root_is_correctly_rounded_exhaustive() {
+    for bits in 0..=u32::MAX {
+        check(bits);
+    }
+}
