@@ -37,8 +37,10 @@ fn u_to_dac(u: f32) -> u32 {
 }
 
 /// The control interrupt, every T = 20 ms. Deadline: it must finish within
-/// T; the step is bounded (≈ 1.2 k instructions in the worst sample on
-/// x86-64; see the README's footprint section for the M4F) and never panics.
+/// T; the step is bounded (at most 5.1 k instructions, in the one hand-over
+/// sample, and 218 per running sample, counted for f32 on x86-64 by
+/// `scripts/instructions.sh`), needs at most 240 bytes of stack here (see
+/// the README's footprint section) and never panics.
 #[no_mangle]
 pub extern "C" fn TIM2() {
     let y = adc_to_y(ADC.load(Ordering::Relaxed));
