@@ -19,10 +19,14 @@
 //! (Gentleman 1973; the `includ` update of Miller's AS 274): R = D^{1/2}·R̄
 //! with R̄ unit upper triangular and D = diag(d), so a row costs 2ρ+2
 //! divisions and no square root, every excitation sample costs the same
-//! fixed amount, and the l rows need no storage. R itself (2ρ+2 square
-//! roots) is formed once, by [`Identification::certify`]. The u(j−1) column
-//! is ordered last, so its coefficient is the first step of back
-//! substitution: one division.
+//! fixed amount, and the l rows need no storage. R itself is never formed:
+//! [`Identification::certify`] works on D, R̄ and z̄ = D^{−1/2}·Qᵀt. The
+//! u(j−1) column is ordered last and R̄ has a unit diagonal, so its
+//! coefficient is z̄_last itself: β̂ = z̄_last·ρ!/T^ρ, with no division.
+//!
+//! A row entry so large that its squared weight overflows (|y| ≳ 1e19 in
+//! f32) makes the factor non-finite, and the window is refused; it never
+//! yields a β̂.
 
 use crate::{Real, Refusal};
 

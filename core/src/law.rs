@@ -7,7 +7,7 @@ use nalgebra::Complex;
 
 /// The gains K of the linear law v = K·(ξ̂ − ξ_ref) + y_ref^(ρ); `K[i]`
 /// multiplies ξ̂ᵢ₊₁. The closed-loop characteristic polynomial of the
-/// linearized chain is s^ρ − K[ρ−1]s^{ρ−1} − … − K[0].
+/// linearized chain is s^ρ − K\[ρ−1\]s^{ρ−1} − … − K\[0\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gains<F, const RHO: usize>(pub [F; RHO]);
 
@@ -22,7 +22,7 @@ impl<F: Real, const RHO: usize> Gains<F, RHO> {
     }
 
     /// The gains that place the continuous-time closed-loop poles of the
-    /// linearized chain at `poles` (s⁻¹): K[i] = −cᵢ where
+    /// linearized chain at `poles` (s⁻¹): K\[i\] = −cᵢ where
     /// Π(s − λ) = s^ρ + c_{ρ−1}s^{ρ−1} + … + c₀. Complex poles must come in
     /// conjugate pairs. The paper's K = [−20, −10] ↔ poles −5 ± √5
     /// (−2.76, −7.24).

@@ -5,14 +5,14 @@
 //!
 //! The extended state is x̄ = (ξ₁, …, ξ_ρ, ξ_{ρ+1} = α), `N = ρ + 1`:
 //!
-//! * Ā = exp(N_shift·T): upper-triangular Toeplitz, Ā[i][j] = T^{j−i}/(j−i)!;
+//! * Ā = exp(N_shift·T): upper-triangular Toeplitz, Ā\[i\]\[j\] = T^{j−i}/(j−i)!;
 //! * B̄ = [T^ρ/ρ!, T^{ρ−1}/(ρ−1)!, …, T, 0]ᵀ, C = [1, 0, …, 0];
-//! * O stacks C·Ā^{−j}, j = 0…m−1: O[j][i] = (−jT)^i / i!;
-//! * M (m × m): M[r][c] = C·Ā^{−(r−c+1)}·B̄ for 1 ≤ c ≤ r, else 0, and
+//! * O stacks C·Ā^{−j}, j = 0…m−1: O\[j\]\[i\] = (−jT)^i / i!;
+//! * M (m × m): M\[r\]\[c\] = C·Ā^{−(r−c+1)}·B̄ for 1 ≤ c ≤ r, else 0, and
 //!   C·Ā^{−s}·B̄ = (T^ρ/ρ!)·((1 − s)^ρ − (−s)^ρ);
 //! * the estimator x̄̂(k) = (OᵀO)⁻¹Oᵀ (Y(k) + β̂·M·U(k−1)).
 //!
-//! Numerically, O = V·D with the integer Vandermonde matrix V[j][i] = (−j)^i
+//! Numerically, O = V·D with the integer Vandermonde matrix V\[j\]\[i\] = (−j)^i
 //! and D = diag(T^i/i!), so (OᵀO)⁻¹Oᵀ = D⁻¹V⁺: the pseudo-inverse is taken of
 //! the `T`-independent, column-equilibrated V by Householder QR (a fixed
 //! number of operations, no iteration), and the ill-conditioning in `T` is
