@@ -37,7 +37,7 @@ fn f32_root_is_correctly_rounded() {
     }
 }
 
-/// All 2^32 patterns (about a minute in release):
+/// All 2^32 patterns (about two minutes in release; CI runs it):
 /// `cargo test --release --test real_sqrt -- --ignored`.
 #[test]
 #[ignore]

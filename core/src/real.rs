@@ -31,6 +31,12 @@ pub trait Real:
 /// Correctly rounded √x of an `f32` in integer arithmetic: fdlibm's
 /// `e_sqrtf.c` in round-to-nearest, with the subnormal normalization done
 /// by `leading_zeros` instead of a loop.
+///
+/// Design note: a reciprocal-square-root Newton estimate in f32 made exact
+/// by u64 integer correction is about twice as fast on x86-64 (f32
+/// hand-over 2,639 instead of 5,058 instructions), but inlined on
+/// thumbv7em at opt-level "s" it grew the step's code to 8.9 KB and its
+/// stack to 368 B. This 32-bit loop keeps both small.
 #[inline(always)]
 fn sqrt_f32(x: f32) -> f32 {
     let bits = x.to_bits();
