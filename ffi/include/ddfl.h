@@ -91,7 +91,12 @@ typedef struct ddfl_status_f64 { DDFL_STATUS_FIELDS(double) } ddfl_status_f64;
 int32_t ddfl_f32_config_default(ddfl_config_f32 *cfg, float sample_period);
 int32_t ddfl_f64_config_default(ddfl_config_f64 *cfg, double sample_period);
 
-/* Controller storage and functions, one set per variant. */
+/* Controller storage and functions, one set per variant.
+ * step and step_missed are bounded (no data-dependent loop, no allocation,
+ * no panic) and safe to call from an interrupt. Worst-case stack on a
+ * Cortex-M4F (thumbv7em-none-eabihf, release): 232 / 216 / 248 bytes for the
+ * f32 rho = 1 / 2 / 3 variants (`bash scripts/footprint.sh`, checked in CI
+ * against 256). The f64 variants use software double precision there. */
 #define DDFL_VARIANT(NAME, F, CFG, STATUS, SIZE)                               \
     typedef struct NAME { _Alignas(8) unsigned char opaque[SIZE]; } NAME;      \
     size_t NAME##_size(void); /* bytes used, <= sizeof(NAME) */                \
