@@ -10,7 +10,6 @@
 #        rustup component add llvm-tools.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-root=$PWD
 check=0
 [ "${1:-}" = "--check" ] && check=1
 failed=0
@@ -31,7 +30,7 @@ SECTIONS {
 LD
 per_sample="ddfl_f32_r2_step ddfl_f32_r2_step_missed"
 everything="$per_sample ddfl_f32_r2_init ddfl_f32_r2_status ddfl_f32_r2_reset ddfl_f32_r2_set_gains ddfl_f32_r2_set_reference ddfl_f32_r2_restart_excitation ddfl_f32_config_default"
-link() { # profile, symbols..., output
+link() { # staticlib, output, entry points... (the first is the ELF entry)
     local lib=$1 out=$2; shift 2
     local undef=()
     for s in "$@"; do undef+=("--undefined=$s"); done
@@ -68,7 +67,7 @@ analyse() { # label, staticlib, entry points...
     "$bin/llvm-nm" "$work/ss.elf" > "$work/nm.txt"
     "$bin/llvm-nm" --demangle "$work/ss.elf" > "$work/nm_demangled.txt"
     echo "$label:"
-    LABEL="$label" python3 - "$work/stack.txt" "$work/dis.txt" "$work/nm.txt" "$work/nm_demangled.txt" "$@" <<'PY' || failed=1
+    python3 - "$work/stack.txt" "$work/dis.txt" "$work/nm.txt" "$work/nm_demangled.txt" "$@" <<'PY' || failed=1
 import re, sys
 fail = False
 names = {}
@@ -100,6 +99,13 @@ def short(f):
     while re.search(r"<[^<>]*>", d):
         d = re.sub(r"<[^<>]*>", "", d)
     return d.rstrip(":").split("::")[-1] or d
+def reachable(starts):
+    seen, todo = set(), list(starts)
+    while todo:
+        f = todo.pop()
+        if f not in seen:
+            seen.add(f); todo.extend(calls.get(f, ()))
+    return seen
 def worst(f, seen=(), skip=()):
     if short(f) in skip:
         return 0, []
@@ -115,6 +121,7 @@ def worst(f, seen=(), skip=()):
 # runs the regression rows and the excitation source.
 HANDOVER = ("hand_over",)
 IDENT = HANDOVER + ("update_identifying",)
+NOT_HANDOVER = ("update_identifying", "update_running")
 entries = sys.argv[5:]
 print("| entry point | worst case (any phase) | excitation + running (no hand-over) | running only |")
 print("|---|---|---|---|")
@@ -124,25 +131,15 @@ for e in entries:
     print(f"| `{e}` | " + " | ".join(f"{c} B" for c in cells) + " |")
 print()
 for entry in [e for e in entries if e in ("ddfl_f32_r2_step", "TIM2")]:
-    for label, skip in (("worst case", ()), ("hand-over", ("update_identifying", "update_running")), ("excitation + running", HANDOVER), ("running only", IDENT)):
+    for label, skip in (("worst case", ()), ("hand-over", NOT_HANDOVER), ("excitation + running", HANDOVER), ("running only", IDENT)):
         s, p = worst(entry, skip=skip)
         print(f"{entry}, {label}: {s} B = " + " -> ".join(p))
-every = set()
-for e in entries:
-    todo = [e]
-    while todo:
-        f = todo.pop()
-        if f not in every:
-            every.add(f); todo.extend(calls.get(f, ()))
+every = reachable(entries)
 missing = sorted(short(f) for f in every if f not in stack)
 print("functions without a stack-size entry (precompiled core/compiler-builtins):", ", ".join(missing) or "none")
 print("indirect calls (blx rN) reachable from the entry points:", ", ".join(sorted(short(f) for f in every & indirect)) or "none (the call graph is complete)")
 if "ddfl_f32_r2_step" in entries:
-    reach, todo = set(), ["ddfl_f32_r2_step"]
-    while todo:
-        f = todo.pop()
-        if f not in reach:
-            reach.add(f); todo.extend(calls.get(f, ()))
+    reach = reachable(["ddfl_f32_r2_step"])
     tot = {}
     for f in reach:
         for op, n in ops.get(f, {}).items():

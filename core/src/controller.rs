@@ -254,9 +254,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     ///
     /// Contract: bounded time (no data-dependent loop; at most one
     /// square-root-free Givens row of the regression, or, at the hand-over,
-    /// the certificate and one O(ρ·m) fold), no allocation, no panic. A NaN/±∞ or implausible `y` is rejected: the
-    /// safe action is output and the window is not polluted. The returned u
-    /// is always finite and inside the limits.
+    /// the certificate and one O(ρ·m) fold), no allocation, no panic. A
+    /// NaN/±∞ or implausible `y` is rejected: the safe action is output and
+    /// the window is not polluted. The returned u is always finite and
+    /// inside the limits.
     #[inline]
     pub fn step(&mut self, y: F) -> Output<F, RHO> {
         self.output(y);

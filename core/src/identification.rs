@@ -184,9 +184,9 @@ fn roots_in_place<F: Real>(v: &mut [F]) {
 /// `N = ρ + 1`. R = [[R₁₁, R₁₂], [0, R₂₂]] is kept in N × N blocks.
 #[derive(Clone, Copy, Debug)]
 pub struct Identification<F, const N: usize> {
-    /// The factor in blocks. While streaming it holds R̄ (strictly upper
-    /// part) with the weights d on the diagonal, and z̄; [`Self::certify`]
-    /// turns it into R = D^{1/2}·R̄ and z = D^{1/2}·z̄.
+    /// The factor in blocks: R̄ (strictly upper part) with the weights d on
+    /// the diagonal, and z̄. [`Self::certify`] consumes it in place (z̄
+    /// becomes θ, R̄ becomes R̄⁻¹); R = D^{1/2}·R̄ is never formed.
     r11: [[F; N]; N],
     r12: [[F; N]; N],
     r22: [[F; N]; N],
