@@ -36,7 +36,8 @@ pub trait Real:
 /// by u64 integer correction is about twice as fast on x86-64 (f32
 /// hand-over 2,639 instead of 5,058 instructions), but inlined on
 /// thumbv7em at opt-level "s" it grew the step's code to 8.9 KB and its
-/// stack to 368 B. This 32-bit loop keeps both small.
+/// stack to 368 B (`scripts/instructions.sh` and `scripts/footprint.sh` on
+/// that variant, which was not kept). This 32-bit loop keeps both small.
 #[inline(always)]
 fn sqrt_f32(x: f32) -> f32 {
     let bits = x.to_bits();
