@@ -1,10 +1,10 @@
-//! Criterion benches of the per-sample work, group `step` (issue 4).
+//! Criterion benches of the per-sample work, group `step`.
 //!
 //! `cargo bench --bench lib` (all library targets set `bench = false`, so
 //! criterion flags after `--` reach only this harness). Inputs vary from call
 //! to call and pass through `black_box`; setup stays out of the timing.
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use ddfl::core_ctl::{Config, Controller, Gains, Model, Phase, Real};
+use ddfl::core_ctl::{chain_a_bar, chain_b_bar, Controller, Gains, Model, Phase, Real, Settings};
 use nalgebra::{DMatrix, DVector, SMatrix};
 use std::hint::black_box;
 
@@ -28,11 +28,13 @@ fn gains<const RHO: usize>() -> [f64; RHO] {
 
 /// A controller after `samples` steps on the exact discrete plant (β = 2,
 /// α = 0.5), from ξ = (0.3, 0, …).
-fn after<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+fn after<F: Real, const RHO: usize, const N: usize, const M: usize>(
+    l: usize,
     samples: usize,
-) -> Controller<F, RHO, N, M, L> {
-    let cfg = Config::<F, RHO>::new(F::from_f64(T), gains::<RHO>().map(F::from_f64));
-    let mut c = Controller::<F, RHO, N, M, L>::new(cfg).unwrap();
+) -> Controller<F, RHO, N, M> {
+    let mut s = Settings::new(F::from_f64(T), &gains::<RHO>().map(F::from_f64));
+    s.l = Some(l as u16);
+    let mut c = Controller::<F, RHO, N, M>::new(&s).unwrap();
     let model = Model::<f64, RHO, N, M>::new(T).unwrap();
     let (a, b) = (model.a_bar(), model.b_bar());
     let mut x = SMatrix::<f64, N, 1>::zeros();
@@ -45,19 +47,21 @@ fn after<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usi
     c
 }
 
-fn running<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
-) -> Controller<F, RHO, N, M, L> {
-    let c = after::<F, RHO, N, M, L>(L + RHO + 1 + M + 20);
+fn running<F: Real, const RHO: usize, const N: usize, const M: usize>(
+    l: usize,
+) -> Controller<F, RHO, N, M> {
+    let c = after::<F, RHO, N, M>(l, l + RHO + 1 + M + 20);
     assert_eq!(c.phase(), Phase::Running);
     c
 }
 
-fn bench_running<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+fn bench_running<F: Real, const RHO: usize, const N: usize, const M: usize>(
     g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
     id: &str,
+    l: usize,
 ) {
     let ys = inputs::<F>();
-    let mut c = running::<F, RHO, N, M, L>();
+    let mut c = running::<F, RHO, N, M>(l);
     let mut i = 0usize;
     g.bench_function(id, |b| {
         b.iter(|| {
@@ -79,34 +83,23 @@ fn kernel(w: &[[f64; 5]; 4], z: &[f64; 5]) -> [f64; 4] {
 }
 
 /// A direct translation of the paper: O, M and the pseudo-inverse rebuilt
-/// with heap matrices every sample.
+/// with heap matrices every sample, from the extended chain model's Ā and
+/// B̄ (built once, from the core's formulas).
 struct Naive {
     y: [f64; 3],
     u: [f64; 3],
     beta: f64,
     k: [f64; 2],
+    a: DMatrix<f64>,
+    b: DVector<f64>,
 }
 
 impl Naive {
     fn step(&mut self, y: f64) -> f64 {
         self.y = [y, self.y[0], self.y[1]];
-        let (rho, n, m) = (2usize, 3usize, 3usize);
-        let fact = |i: usize| (1..=i).map(|x| x as f64).product::<f64>();
-        let a = DMatrix::from_fn(n, n, |i, j| {
-            if j >= i {
-                T.powi((j - i) as i32) / fact(j - i)
-            } else {
-                0.0
-            }
-        });
-        let b = DVector::from_fn(n, |i, _| {
-            if i < rho {
-                T.powi((rho - i) as i32) / fact(rho - i)
-            } else {
-                0.0
-            }
-        });
-        let a_inv = a.clone().try_inverse().unwrap();
+        let (n, m) = (3usize, 3usize);
+        let b = &self.b;
+        let a_inv = self.a.clone().try_inverse().unwrap();
         let mut c = DMatrix::zeros(1, n);
         c[(0, 0)] = 1.0;
         let mut o = DMatrix::zeros(m, n);
@@ -119,7 +112,7 @@ impl Naive {
         for r in 1..m {
             for col in 1..=r {
                 let p = a_inv.pow((r - col + 1) as u32);
-                mm[(r, col)] = (&c * p * &b)[(0, 0)];
+                mm[(r, col)] = (&c * p * b)[(0, 0)];
             }
         }
         let pinv = o.pseudo_inverse(1e-12).unwrap();
@@ -175,18 +168,18 @@ impl Leso {
 
 fn step_group(cr: &mut Criterion) {
     let mut g = cr.benchmark_group("step");
-    bench_running::<f64, 2, 3, 3, 8>(&mut g, "ddfl_f64_r2_m3");
-    bench_running::<f32, 2, 3, 3, 8>(&mut g, "ddfl_f32_r2_m3");
-    bench_running::<f64, 1, 2, 2, 4>(&mut g, "ddfl_f64_r1_m2");
-    bench_running::<f64, 3, 4, 4, 8>(&mut g, "ddfl_f64_r3_m4");
-    bench_running::<f64, 4, 5, 5, 10>(&mut g, "ddfl_f64_r4_m5");
-    bench_running::<f64, 2, 3, 8, 8>(&mut g, "ddfl_f64_r2_m8");
-    bench_running::<f64, 2, 3, 16, 8>(&mut g, "ddfl_f64_r2_m16");
-    bench_running::<f64, 4, 5, 16, 10>(&mut g, "ddfl_f64_r4_m16");
+    bench_running::<f64, 2, 3, 3>(&mut g, "ddfl_f64_r2_m3", 8);
+    bench_running::<f32, 2, 3, 3>(&mut g, "ddfl_f32_r2_m3", 8);
+    bench_running::<f64, 1, 2, 2>(&mut g, "ddfl_f64_r1_m2", 4);
+    bench_running::<f64, 3, 4, 4>(&mut g, "ddfl_f64_r3_m4", 8);
+    bench_running::<f64, 4, 5, 5>(&mut g, "ddfl_f64_r4_m5", 10);
+    bench_running::<f64, 2, 3, 8>(&mut g, "ddfl_f64_r2_m8", 8);
+    bench_running::<f64, 2, 3, 16>(&mut g, "ddfl_f64_r2_m16", 8);
+    bench_running::<f64, 4, 5, 16>(&mut g, "ddfl_f64_r4_m16", 10);
 
     let ys = inputs::<f64>();
     {
-        let c = running::<f64, 2, 3, 3, 8>();
+        let c = running::<f64, 2, 3, 3>(8);
         let mut i = 0usize;
         g.bench_function("latency_f64_r2_m3", |b| {
             b.iter(|| {
@@ -229,6 +222,8 @@ fn step_group(cr: &mut Criterion) {
             u: [0.0; 3],
             beta: 2.0,
             k: [-20.0, -10.0],
+            a: DMatrix::from_fn(3, 3, |i, j| chain_a_bar(T, i, j)),
+            b: DVector::from_fn(3, |i, _| chain_b_bar(T, 2, i)),
         };
         let mut i = 0usize;
         g.bench_function("naive_pinv_f64_r2_m3", |b| {
@@ -251,7 +246,7 @@ fn step_group(cr: &mut Criterion) {
     {
         // Mid-excitation (sample 5 of 12) and the sample that certifies β̂ and
         // hands over (sample l + ρ + 1 = 11).
-        let mid = after::<f64, 2, 3, 3, 8>(5);
+        let mid = after::<f64, 2, 3, 3>(8, 5);
         assert_eq!(mid.phase(), Phase::Exciting);
         let mut i = 0usize;
         g.bench_function("excite_f64_r2_m3_l8", |b| {
@@ -264,7 +259,7 @@ fn step_group(cr: &mut Criterion) {
                 BatchSize::SmallInput,
             )
         });
-        let before = after::<f64, 2, 3, 3, 8>(11);
+        let before = after::<f64, 2, 3, 3>(8, 11);
         assert_eq!(before.phase(), Phase::Exciting);
         let mut probe = before;
         probe.step(0.3);

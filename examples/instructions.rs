@@ -9,14 +9,14 @@
 //!
 //! A sample reported missed every 97 samples after 5 s, and NaN bursts at
 //! 6 s exercise the fault path.
-use ddfl::core_ctl::{Config, Controller, Output, Phase, Real};
+use ddfl::core_ctl::{Output, PaperController, Phase, Real, Settings};
 use ddfl::sim::integrate::Rk4;
 use ddfl::sim::plant::Plant;
 use ddfl::sim::plants::PaperPlant;
 use std::io::Write;
 
 #[inline(never)]
-fn ddfl_probe_step_f64(c: &mut Controller<f64, 2, 3, 3, 8>, y: Option<f64>) -> Output<f64, 2> {
+fn ddfl_probe_step_f64(c: &mut PaperController<f64>, y: Option<f64>) -> Output<f64, 2> {
     match y {
         Some(y) => c.step(y),
         None => c.step_missed(),
@@ -24,7 +24,7 @@ fn ddfl_probe_step_f64(c: &mut Controller<f64, 2, 3, 3, 8>, y: Option<f64>) -> O
 }
 
 #[inline(never)]
-fn ddfl_probe_step_f32(c: &mut Controller<f32, 2, 3, 3, 8>, y: Option<f32>) -> Output<f32, 2> {
+fn ddfl_probe_step_f32(c: &mut PaperController<f32>, y: Option<f32>) -> Output<f32, 2> {
     match y {
         Some(y) => c.step(y),
         None => c.step_missed(),
@@ -68,11 +68,18 @@ fn run<F: Real>(
     }
 }
 
+/// The paper's settings: T, K = [−20, −10], l = 8.
+fn paper<F: Real>(t: f64) -> Settings<F> {
+    let mut s = Settings::new(F::from_f64(t), &[F::from_f64(-20.0), F::from_f64(-10.0)]);
+    s.l = Some(8);
+    s
+}
+
 fn main() {
     let mut phases = Vec::new();
-    let mut c64 = Controller::<f64, 2, 3, 3, 8>::new(Config::new(0.02, [-20.0, -10.0])).unwrap();
+    let mut c64 = PaperController::<f64>::new(&paper(0.02)).unwrap();
     run(|y| ddfl_probe_step_f64(&mut c64, y), "f64", &mut phases);
-    let mut c32 = Controller::<f32, 2, 3, 3, 8>::new(Config::new(0.02, [-20.0, -10.0])).unwrap();
+    let mut c32 = PaperController::<f32>::new(&paper(0.02)).unwrap();
     run(|y| ddfl_probe_step_f32(&mut c32, y), "f32", &mut phases);
     let mut f = std::fs::File::create("instructions_phases.txt").unwrap();
     for p in phases {

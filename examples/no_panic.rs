@@ -9,53 +9,53 @@
 //! LLVM can only prove a call cannot unwind when it sees the callee, and the
 //! core's generic code and libm live in other crates. In debug builds the
 //! attribute is off (overflow checks keep panic paths that release removes).
-use ddfl::core_ctl::{Config, Controller, Output};
+use ddfl::core_ctl::{Controller, Output, Settings};
 #[cfg(not(debug_assertions))]
 use no_panic::no_panic;
 
 macro_rules! wrappers {
-    ($($step:ident, $missed:ident, $output:ident, $update:ident, $command:ident: $f:ty, $rho:literal, $n:literal, $m:literal, $l:literal;)*) => {$(
+    ($($step:ident, $missed:ident, $output:ident, $update:ident, $command:ident: $f:ty, $rho:literal, $n:literal, $m:literal;)*) => {$(
         #[cfg_attr(not(debug_assertions), no_panic)]
         #[inline(never)]
-        fn $step(c: &mut Controller<$f, $rho, $n, $m, $l>, y: $f) -> Output<$f, $rho> {
+        fn $step(c: &mut Controller<$f, $rho, $n, $m>, y: $f) -> Output<$f, $rho> {
             c.step(y)
         }
         #[cfg_attr(not(debug_assertions), no_panic)]
         #[inline(never)]
-        fn $missed(c: &mut Controller<$f, $rho, $n, $m, $l>) -> Output<$f, $rho> {
+        fn $missed(c: &mut Controller<$f, $rho, $n, $m>) -> Output<$f, $rho> {
             c.step_missed()
         }
         #[cfg_attr(not(debug_assertions), no_panic)]
         #[inline(never)]
-        fn $output(c: &mut Controller<$f, $rho, $n, $m, $l>, y: $f) -> $f {
+        fn $output(c: &mut Controller<$f, $rho, $n, $m>, y: $f) -> $f {
             c.output(y)
         }
         #[cfg_attr(not(debug_assertions), no_panic)]
         #[inline(never)]
-        fn $update(c: &mut Controller<$f, $rho, $n, $m, $l>) -> Output<$f, $rho> {
+        fn $update(c: &mut Controller<$f, $rho, $n, $m>) -> Output<$f, $rho> {
             c.update()
         }
         #[cfg_attr(not(debug_assertions), no_panic)]
         #[inline(never)]
-        fn $command(c: &Controller<$f, $rho, $n, $m, $l>, y: $f) -> $f {
+        fn $command(c: &Controller<$f, $rho, $n, $m>, y: $f) -> $f {
             c.command(y)
         }
     )*};
 }
 
 wrappers! {
-    step_f64_r2, missed_f64_r2, output_f64_r2, update_f64_r2, command_f64_r2: f64, 2, 3, 3, 8;
-    step_f32_r2, missed_f32_r2, output_f32_r2, update_f32_r2, command_f32_r2: f32, 2, 3, 3, 8;
-    step_f64_r1, missed_f64_r1, output_f64_r1, update_f64_r1, command_f64_r1: f64, 1, 2, 2, 4;
-    step_f32_r3, missed_f32_r3, output_f32_r3, update_f32_r3, command_f32_r3: f32, 3, 4, 4, 8;
+    step_f64_r2, missed_f64_r2, output_f64_r2, update_f64_r2, command_f64_r2: f64, 2, 3, 3;
+    step_f32_r2, missed_f32_r2, output_f32_r2, update_f32_r2, command_f32_r2: f32, 2, 3, 3;
+    step_f64_r1, missed_f64_r1, output_f64_r1, update_f64_r1, command_f64_r1: f64, 1, 2, 2;
+    step_f32_r3, missed_f32_r3, output_f32_r3, update_f32_r3, command_f32_r3: f32, 3, 4, 4;
 }
 
 fn main() {
-    let mut a = Controller::<f64, 2, 3, 3, 8>::new(Config::new(0.02, [-20.0, -10.0])).unwrap();
-    let mut b = Controller::<f32, 2, 3, 3, 8>::new(Config::new(0.02, [-20.0, -10.0])).unwrap();
-    let mut c = Controller::<f64, 1, 2, 2, 4>::new(Config::new(0.02, [-5.0])).unwrap();
+    let mut a = Controller::<f64, 2, 3, 3>::new(&Settings::new(0.02, &[-20.0, -10.0])).unwrap();
+    let mut b = Controller::<f32, 2, 3, 3>::new(&Settings::new(0.02, &[-20.0, -10.0])).unwrap();
+    let mut c = Controller::<f64, 1, 2, 2>::new(&Settings::new(0.02, &[-5.0])).unwrap();
     let mut d =
-        Controller::<f32, 3, 4, 4, 8>::new(Config::new(0.01, [-24.0, -26.0, -9.0])).unwrap();
+        Controller::<f32, 3, 4, 4>::new(&Settings::new(0.01, &[-24.0, -26.0, -9.0])).unwrap();
     let mut s = 0.0f64;
     for k in 0..100 {
         let y = (k as f64 * 0.1).sin();

@@ -39,9 +39,12 @@ link() { # staticlib, output, entry points... (the first is the ELF entry)
 sizes() { "$bin/llvm-size" -A "$1" | awk '$1==".text"{t=$2} $1==".rodata"{r=$2} END{printf "%d | %d", t, r}'; }
 echo "| build | entry points | .text (bytes) | .rodata (bytes) |"
 echo "|---|---|---|---|"
+# Ask cargo where it builds (CARGO_TARGET_DIR is honoured).
+ffi_target=$(cargo metadata --format-version 1 --no-deps --manifest-path ffi/Cargo.toml |
+    python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
 for profile in release release-o3; do
     (cd ffi && cargo build -q --profile "$profile" --target "$tgt")
-    lib="ffi/target/$tgt/$profile/libddfl_ffi.a"
+    lib="$ffi_target/$tgt/$profile/libddfl_ffi.a"
     opt=$([ "$profile" = release ] && echo '"s"' || echo 3)
     link "$lib" "$work/ps.elf" $per_sample
     link "$lib" "$work/all.elf" $everything

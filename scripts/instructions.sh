@@ -6,12 +6,15 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --example instructions
+# Ask cargo where it builds (CARGO_TARGET_DIR is honoured).
+target=$(cargo metadata --format-version 1 --no-deps |
+    python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 (cd "$dir" && valgrind --tool=callgrind --callgrind-out-file="$dir/cg.out" \
     --collect-atstart=no --toggle-collect='instructions::ddfl_probe_step*' \
     --dump-after='instructions::ddfl_probe_step_f64' --dump-after='instructions::ddfl_probe_step_f32' \
-    "$OLDPWD/target/release/examples/instructions" 2>"$dir/valgrind.log")
+    "$target/release/examples/instructions" 2>"$dir/valgrind.log")
 python3 - "$dir" <<'PY'
 import glob, os, re, statistics, sys
 d = sys.argv[1]

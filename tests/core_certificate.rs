@@ -1,13 +1,21 @@
-//! Issue 2: the identification certificate refuses data that cannot
-//! determine β̂, and refuses a β̂ of the wrong sign; f32 and f64 agree.
+//! The identification certificate refuses data that cannot determine β̂,
+//! and refuses a β̂ of the wrong sign; f32 and f64 agree; every invalid
+//! setting is a typed error; the certificate's fields match a batch SVD/QR.
 mod common;
 use common::*;
 use ddfl::core_ctl::{
-    Config, ConfigError, Controller, Excitation, Model, Phase, Refusal, SafeAction, Sign,
+    ConfigError, Controller, Excitation, Model, PaperController, Phase, Refusal, Settings, Sign,
 };
 use nalgebra::{DMatrix, DVector};
 
-type Paper = Controller<f64, 2, 3, 3, 8>;
+type Paper = PaperController<f64>;
+
+/// The paper's settings (l = 8) with gains `k`.
+fn paper(k: [f64; 2]) -> Settings<f64> {
+    let mut s = Settings::new(0.02, &k);
+    s.l = Some(8);
+    s
+}
 
 fn run(mut ctl: Paper, samples: usize) -> (Paper, Vec<f64>) {
     let model = Model::<f64, 2, 3, 3>::new(0.02).unwrap();
@@ -24,15 +32,15 @@ fn run(mut ctl: Paper, samples: usize) -> (Paper, Vec<f64>) {
 
 #[test]
 fn constant_excitation_is_refused_for_rank() {
-    let mut cfg = Config::<f64, 2>::new(0.02, [-20.0, -10.0]);
+    let mut cfg = paper([-20.0, -10.0]);
     // One PRBS bit held over the whole window: a constant input.
     cfg.excitation = Excitation::Prbs {
         mean: 0.0,
         amplitude: 1.0,
         hold: 1000,
     };
-    cfg.safe = SafeAction::Fixed(0.0);
-    let (ctl, us) = run(Paper::new(cfg).unwrap(), 40);
+    cfg.safe_u = Some(0.0);
+    let (ctl, us) = run(Paper::new(&cfg).unwrap(), 40);
     match ctl.phase() {
         Phase::Refused(Refusal::RankDeficient { rank, columns }) => {
             assert_eq!(columns, 6);
@@ -48,20 +56,20 @@ fn constant_excitation_is_refused_for_rank() {
 
 #[test]
 fn wrong_sign_is_refused_and_restart_recovers() {
-    let mut cfg = Config::<f64, 2>::new(0.02, [-20.0, -10.0]);
-    cfg.acceptance.beta_sign = Some(Sign::Negative);
-    let (ctl, _) = run(Paper::new(cfg).unwrap(), 30);
+    let mut cfg = paper([-20.0, -10.0]);
+    cfg.beta_sign = Some(Sign::Negative);
+    let (ctl, _) = run(Paper::new(&cfg).unwrap(), 30);
     assert_eq!(ctl.phase(), Phase::Refused(Refusal::SignMismatch));
     assert!(ctl.beta_hat().is_none());
     assert!((ctl.certificate().unwrap().beta_hat - 2.0).abs() < 1e-9);
     // Declared positive → accepted.
-    cfg.acceptance.beta_sign = Some(Sign::Positive);
-    let (ctl, _) = run(Paper::new(cfg).unwrap(), 30);
+    cfg.beta_sign = Some(Sign::Positive);
+    let (ctl, _) = run(Paper::new(&cfg).unwrap(), 30);
     assert_eq!(ctl.phase(), Phase::Running);
     // A refused controller restarts its excitation on request.
-    let mut cfg2 = Config::<f64, 2>::new(0.02, [-20.0, -10.0]);
-    cfg2.acceptance.beta_min = 10.0;
-    let (mut c2, _) = run(Paper::new(cfg2).unwrap(), 30);
+    let mut cfg2 = paper([-20.0, -10.0]);
+    cfg2.beta_min = 10.0;
+    let (mut c2, _) = run(Paper::new(&cfg2).unwrap(), 30);
     assert_eq!(c2.phase(), Phase::Refused(Refusal::BetaTooSmall));
     c2.restart_excitation();
     assert_eq!(c2.phase(), Phase::Exciting);
@@ -85,151 +93,122 @@ fn f32_and_f64_agree_on_beta() {
 
 #[test]
 fn invalid_configurations_are_typed_errors() {
-    let good = Config::<f64, 2>::new(0.02, [-20.0, -10.0]);
-    assert!(Paper::new(good).is_ok());
-    let cases: Vec<(Config<f64, 2>, ConfigError)> = vec![
+    let good = paper([-20.0, -10.0]);
+    assert!(Paper::new(&good).is_ok());
+    let with = |f: &dyn Fn(&mut Settings<f64>)| {
+        let mut c = good.clone();
+        f(&mut c);
+        c
+    };
+    let cases: Vec<(Settings<f64>, ConfigError)> = vec![
+        (with(&|c| c.sample_period = 0.0), ConfigError::SamplePeriod),
+        (with(&|c| c.sample_period = -0.1), ConfigError::SamplePeriod),
         (
-            Config {
-                sample_period: 0.0,
-                ..good
-            },
+            with(&|c| c.sample_period = f64::NAN),
             ConfigError::SamplePeriod,
         ),
         (
-            Config {
-                sample_period: -0.1,
-                ..good
-            },
+            with(&|c| c.sample_period = f64::INFINITY),
             ConfigError::SamplePeriod,
         ),
         (
-            Config {
-                sample_period: f64::NAN,
-                ..good
-            },
+            with(&|c| c.sample_period = 1e-300),
             ConfigError::SamplePeriod,
         ),
+        (paper([f64::NAN, -10.0]), ConfigError::Gains),
+        (paper([-20.0, f64::INFINITY]), ConfigError::Gains),
+        (with(&|c| c.gains.truncate(1)), ConfigError::Gains),
         (
-            Config {
-                sample_period: f64::INFINITY,
-                ..good
-            },
-            ConfigError::SamplePeriod,
-        ),
-        (
-            Config {
-                sample_period: 1e-300,
-                ..good
-            },
-            ConfigError::SamplePeriod,
-        ),
-        (Config::new(0.02, [f64::NAN, -10.0]), ConfigError::Gains),
-        (
-            Config::new(0.02, [-20.0, f64::INFINITY]),
+            with(&|c| c.gains = [-1.0, -2.0, -3.0].into_iter().collect()),
             ConfigError::Gains,
         ),
+        (with(&|c| c.l = Some(5)), ConfigError::Columns),
+        (with(&|c| c.l = Some(60_001)), ConfigError::Columns),
         (
-            {
-                let mut c = good;
-                c.limits.u_min = 1.0;
-                c.limits.u_max = 1.0;
-                c
-            },
+            with(&|c| {
+                c.u_min = 1.0;
+                c.u_max = 1.0;
+            }),
+            ConfigError::ActuatorLimits,
+        ),
+        (with(&|c| c.u_min = f64::NAN), ConfigError::ActuatorLimits),
+        (
+            with(&|c| c.rate_limit = Some(0.0)),
             ConfigError::ActuatorLimits,
         ),
         (
-            {
-                let mut c = good;
-                c.limits.u_min = f64::NAN;
-                c
-            },
+            with(&|c| {
+                c.u_min = -5.0;
+                c.u_max = 5.0;
+                c.u_initial = Some(6.0);
+            }),
             ConfigError::ActuatorLimits,
         ),
         (
-            {
-                let mut c = good;
-                c.limits.rate = Some(0.0);
-                c
-            },
-            ConfigError::ActuatorLimits,
-        ),
-        (
-            {
-                let mut c = good;
-                c.limits.u_min = -3.0;
-                c.limits.u_max = 3.0; // the default excitation spans ±4
-                c
-            },
+            with(&|c| {
+                c.u_min = -3.0;
+                c.u_max = 3.0; // the default excitation spans ±4
+            }),
             ConfigError::Excitation,
         ),
+        (with(&|c| c.beta_min = 0.0), ConfigError::BetaMin),
+        (with(&|c| c.beta_min = -1.0), ConfigError::BetaMin),
         (
-            {
-                let mut c = good;
-                c.acceptance.beta_min = 0.0;
-                c
-            },
-            ConfigError::BetaMin,
-        ),
-        (
-            {
-                let mut c = good;
-                c.acceptance.beta_min = -1.0;
-                c
-            },
-            ConfigError::BetaMin,
-        ),
-        (
-            {
-                let mut c = good;
-                c.safe = SafeAction::Fixed(f64::NAN);
-                c
-            },
+            with(&|c| c.safe_u = Some(f64::NAN)),
             ConfigError::SafeOutput,
         ),
         (
-            {
-                let mut c = good;
+            with(&|c| {
                 c.y_min = 1.0;
                 c.y_max = -1.0;
-                c
-            },
+            }),
             ConfigError::OutputBounds,
         ),
         (
-            {
-                let mut c = good;
+            with(&|c| {
                 c.excitation = Excitation::Gaussian {
                     mean: 0.0,
                     std_dev: -1.0,
                     bound: 1.0,
-                };
-                c
-            },
+                }
+            }),
             ConfigError::Excitation,
         ),
         (
-            {
-                let mut c = good;
-                c.acceptance.max_excitation_samples = 5;
-                c
-            },
+            with(&|c| c.max_excitation_samples = 5),
             ConfigError::Acceptance,
         ),
         (
-            {
-                let mut c = good;
-                c.reference.feedforward = f64::NAN;
-                c
-            },
+            with(&|c| c.rank_tolerance = Some(1.5)),
+            ConfigError::Acceptance,
+        ),
+        (
+            with(&|c| c.reference = [0.0, 0.0, f64::NAN].into_iter().collect()),
+            ConfigError::Reference,
+        ),
+        (
+            with(&|c| c.reference = [0.5].into_iter().collect()),
             ConfigError::Reference,
         ),
     ];
     for (cfg, err) in cases {
-        let got = Paper::new(cfg).err();
+        let got = Paper::new(&cfg).err();
         assert_eq!(got, Some(err), "{cfg:?}");
         // Display is a sentence, not a debug dump.
         assert!(err.to_string().len() > 10);
     }
+    // Without a setting for l, the default is 2·(2ρ + 2); with u_initial
+    // unset, 0 clamped into the limits.
+    let mut d = Settings::new(0.02, &[-20.0, -10.0]);
+    assert_eq!(Paper::new(&d).unwrap().config().columns(), 12);
+    d.u_min = 0.5;
+    d.u_max = 10.0;
+    d.excitation = Excitation::Prbs {
+        mean: 5.0,
+        amplitude: 1.0,
+        hold: 1,
+    };
+    assert_eq!(Paper::new(&d).unwrap().last_input(), 0.5);
 }
 
 /// ∇^i y(k) = Σ_q (−1)^q·C(i, q)·y(k−q).
@@ -251,7 +230,9 @@ fn nabla(ys: &[f64], k: usize, i: usize) -> f64 {
 #[test]
 fn certificate_matches_batch_computation() {
     let t = 0.02;
-    let mut ctl = Paper::new(Config::new(t, gains_for::<2>())).unwrap();
+    let mut s = Settings::new(t, &gains_for::<2>());
+    s.l = Some(8);
+    let mut ctl = Paper::new(&s).unwrap();
     let model = Model::<f64, 2, 3, 3>::new(t).unwrap();
     let mut plant = ExactPlant::<3>::new(&model, [0.5, -0.3, 1.3], 2.0);
     let (mut ys, mut us) = (Vec::new(), Vec::new());
@@ -349,7 +330,9 @@ fn certificate_matches_batch_computation() {
 #[test]
 fn overflowing_regression_is_refused_then_recovers() {
     let t = 0.02f32;
-    let mut ctl = Controller::<f32, 2, 3, 3, 8>::new(Config::new(t, [-20.0, -10.0])).unwrap();
+    let mut s = Settings::new(t, &[-20.0f32, -10.0]);
+    s.l = Some(8);
+    let mut ctl = Controller::<f32, 2, 3, 3>::new(&s).unwrap();
     for k in 0..40 {
         let o = ctl.step(1e25 * (k as f32 * 0.7).sin());
         assert!(o.u.is_finite());

@@ -1,4 +1,4 @@
-//! Issue 2: on the model the estimator assumes (the exact discrete chain of
+//! On the model the estimator assumes (the exact discrete chain of
 //! integrators with constant α), β̂, ξ̂ and α̂ equal the true values up to
 //! rounding.
 //!
@@ -120,6 +120,64 @@ fn f32_is_lossless() {
         assert!(
             r64.beta_rel <= r32.error_bound,
             "the f32 data's floor must bound f64 on them too"
+        );
+    }
+}
+
+/// l is a run-time setting: the same controller type identifies β exactly
+/// with the minimum l = 2ρ + 2, with l = 50 and with l = 10 000 (a window of
+/// 200 s). The open-loop chain drifts to |y| ≈ 1e2…1e3 over the long
+/// window, so the rounding floor grows with it; the certificate's
+/// first-order bound covers the error in every case, and the f64 ρ ≤ 2
+/// bound of 1e-10 holds for β̂ and the state.
+#[test]
+fn l_is_a_run_time_setting_from_the_minimum_to_ten_thousand() {
+    use ddfl::core_ctl::{Model, PaperController, Phase, Settings};
+    let model = Model::<f64, 2, 3, 3>::new(T).unwrap();
+    for l in [6u16, 50, 10_000] {
+        let mut s = Settings::new(T, &gains_for::<2>());
+        s.l = Some(l);
+        s.max_excitation_samples = u32::from(l) + 10;
+        let mut ctl = PaperController::<f64>::new(&s).unwrap();
+        assert_eq!(ctl.config().columns(), usize::from(l));
+        let mut plant = ExactPlant::<3>::new(&model, [0.5, -0.3, 0.01], BETA);
+        let mut exciting = 0usize;
+        let mut state_rel = 0.0f64;
+        let mut checked = 0;
+        while checked < 5 {
+            let out = ctl.step(plant.y());
+            if out.phase == Phase::Exciting {
+                exciting += 1;
+            }
+            if let Some(e) = out.estimate {
+                let xh = [e.xi[0], e.xi[1], e.alpha];
+                let err: f64 = (0..3)
+                    .map(|i| (xh[i] - plant.x[i]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                state_rel = state_rel.max(err / plant.x.norm());
+                checked += 1;
+            }
+            plant.advance(out.u);
+            assert!(exciting < usize::from(l) + 10, "l = {l}: no hand-over");
+        }
+        // Samples 0 … l + ρ report the excitation phase; the update of
+        // sample l + ρ + 1 certifies and hands over (ρ = 2).
+        assert_eq!(exciting, usize::from(l) + 2 + 1, "l = {l}");
+        let cert = ctl.certificate().unwrap();
+        assert_eq!(usize::from(cert.rows), usize::from(l));
+        let rel = (ctl.beta_hat().unwrap() - BETA).abs() / BETA;
+        eprintln!(
+            "l = {l}: beta_rel {rel:.2e} (bound {:.2e}), state_rel {state_rel:.2e}",
+            cert.error_bound
+        );
+        assert!(
+            rel <= cert.error_bound,
+            "l = {l}: {rel:e} outside the certificate"
+        );
+        assert!(
+            rel < 1e-10 && state_rel < 1e-10,
+            "l = {l}: {rel:e}, {state_rel:e}"
         );
     }
 }

@@ -1,12 +1,18 @@
-//! Issue 4: the minimum-latency form (output → actuator → update) gives the
+//! The minimum-latency form (output → actuator → update) gives the
 //! same results as the one-call step, bit for bit, also across faults and a
 //! reference change; `command` previews exactly what `output` applies; and
 //! the folded law equals the paper's u = β̂⁻¹(−α̂ + K(ξ̂ − ξ_ref) + y_ref^(ρ)).
 mod common;
 use common::ExactPlant;
-use ddfl::core_ctl::{Config, Controller, Model, Reference};
+use ddfl::core_ctl::{Model, PaperController, Reference, Settings};
 
-type Paper = Controller<f64, 2, 3, 3, 8>;
+type Paper = PaperController<f64>;
+
+fn paper(k: [f64; 2]) -> Settings<f64> {
+    let mut s = Settings::new(0.02, &k);
+    s.l = Some(8);
+    s
+}
 
 fn measurement(k: usize, y: f64) -> Option<f64> {
     match k {
@@ -18,8 +24,8 @@ fn measurement(k: usize, y: f64) -> Option<f64> {
 
 #[test]
 fn split_form_is_bit_identical_to_one_call() {
-    let cfg = Config::<f64, 2>::new(0.02, [-20.0, -10.0]);
-    let (mut a, mut b) = (Paper::new(cfg).unwrap(), Paper::new(cfg).unwrap());
+    let cfg = paper([-20.0, -10.0]);
+    let (mut a, mut b) = (Paper::new(&cfg).unwrap(), Paper::new(&cfg).unwrap());
     let model = Model::<f64, 2, 3, 3>::new(0.02).unwrap();
     let (mut pa, mut pb) = (
         ExactPlant::<3>::new(&model, [0.5, -0.3, 1.3], 2.0),
@@ -61,12 +67,14 @@ fn split_form_is_bit_identical_to_one_call() {
 #[test]
 fn folded_law_equals_the_papers_formula() {
     let k = [-20.0, -10.0];
-    let mut cfg = Config::<f64, 2>::new(0.02, k);
-    cfg.reference = Reference {
+    let mut cfg = paper(k);
+    cfg.reference = [0.1, 0.05, 0.3].into_iter().collect();
+    let mut c = Paper::new(&cfg).unwrap();
+    let reference = Reference {
         xi: [0.1, 0.05],
         feedforward: 0.3,
     };
-    let mut c = Paper::new(cfg).unwrap();
+    assert_eq!(c.config().reference(), reference);
     let model = Model::<f64, 2, 3, 3>::new(0.02).unwrap();
     let mut p = ExactPlant::<3>::new(&model, [0.5, -0.3, 1.3], 2.0);
     let mut checked = 0;

@@ -100,10 +100,9 @@ fn rho3_and_rho1_plants_are_held_near_zero() {
     s.controller = DdflSpec {
         rho: 3,
         m: 4,
-        l: 8,
-        gains: vec![-24.0, -26.0, -9.0], // poles −2, −3, −4
         ..DdflSpec::paper(0.01, 1)
     };
+    s.controller.settings.gains = [-24.0, -26.0, -9.0].into_iter().collect(); // poles −2, −3, −4
     let m = s.run_ddfl().unwrap().metrics;
     assert!(!m.u_non_finite);
     assert!(
@@ -116,10 +115,10 @@ fn rho3_and_rho1_plants_are_held_near_zero() {
     s.controller = DdflSpec {
         rho: 1,
         m: 2,
-        l: 4,
-        gains: vec![-5.0],
         ..DdflSpec::paper(0.02, 1)
     };
+    s.controller.settings.l = Some(4);
+    s.controller.settings.gains = [-5.0].into_iter().collect();
     let m = s.run_ddfl().unwrap().metrics;
     assert!(
         m.xi_norm_max_last_third < 0.05,

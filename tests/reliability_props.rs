@@ -5,7 +5,7 @@
 //! identification on clean data is exact again (nothing was corrupted).
 mod common;
 use common::ExactPlant;
-use ddfl::core_ctl::{Config, Controller, Limits, Model, Phase, Real};
+use ddfl::core_ctl::{Controller, Model, Phase, Real, Settings};
 use proptest::prelude::*;
 
 #[derive(Clone, Copy, Debug)]
@@ -48,19 +48,18 @@ fn check<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usi
         *g = -[4.0, 6.0, 6.0][i] * (1.0 + i as f64) / 2.0;
     }
     let f = F::from_f64;
-    let mut cfg = Config::<F, RHO>::new(f(t), k.map(f));
-    cfg.limits = Limits {
-        u_min: f(-U_MAX),
-        u_max: f(U_MAX),
-        rate: Some(f(RATE)),
-        u_initial: f(0.0),
-    };
+    let mut cfg = Settings::new(f(t), &k.map(f));
+    cfg.l = Some(L as u16);
+    cfg.u_min = f(-U_MAX);
+    cfg.u_max = f(U_MAX);
+    cfg.rate_limit = Some(f(RATE));
+    cfg.u_initial = Some(f(0.0));
     if bounded_y {
         cfg.y_min = f(-100.0);
         cfg.y_max = f(100.0);
     }
-    let mut c = Controller::<F, RHO, N, M, L>::new(cfg).unwrap();
-    let run = |c: &mut Controller<F, RHO, N, M, L>| -> Result<Vec<u64>, TestCaseError> {
+    let mut c = Controller::<F, RHO, N, M>::new(&cfg).unwrap();
+    let run = |c: &mut Controller<F, RHO, N, M>| -> Result<Vec<u64>, TestCaseError> {
         let mut out = Vec::with_capacity(samples.len());
         let mut prev = 0.0;
         for s in samples {

@@ -34,7 +34,7 @@ fn injected_faults_keep_the_loop_bounded_and_it_returns_to_nominal() {
     // The saturated loop respects its limits and still settles like case 1.
     let limited = cases.iter().find(|c| c.name == "actuator-limit").unwrap();
     let r = limited.scenario.run_ddfl().unwrap();
-    let lim = limited.scenario.controller.u_max;
+    let lim = limited.scenario.controller.settings.u_max;
     assert!(r.trace.records.iter().all(|x| x.rep.u.abs() <= lim));
     assert!(r.metrics.xi_norm_max_last_third <= 0.05);
 }

@@ -1,21 +1,27 @@
-//! Issue 6: the critical-section handle (host: critical-section's `std`
+//! The critical-section handle (host: critical-section's `std`
 //! implementation). A gain change installed through the handle takes effect
 //! exactly at the next step, as if set directly between the two samples;
 //! an "interrupt" thread stepping while a "main loop" thread reads status
 //! and swaps gains never sees a torn state.
 mod common;
 use common::ExactPlant;
-use ddfl::core_ctl::{Config, Controller, Gains, Model, Phase, Shared};
+use ddfl::core_ctl::{Gains, Model, PaperController, Phase, Settings, Shared};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-type Paper = Controller<f64, 2, 3, 3, 8>;
+type Paper = PaperController<f64>;
+
+fn paper() -> Settings<f64> {
+    let mut s = Settings::new(0.02, &[-20.0, -10.0]);
+    s.l = Some(8);
+    s
+}
 
 #[test]
 fn gains_swap_between_samples_without_a_bump() {
-    let cfg = Config::<f64, 2>::new(0.02, [-20.0, -10.0]);
-    let shared: Shared<f64, 2, 3, 3, 8> = Shared::new();
-    shared.install(Paper::new(cfg).unwrap());
-    let mut direct = Paper::new(cfg).unwrap();
+    let cfg = paper();
+    let shared: Shared<f64, 2, 3, 3> = Shared::new();
+    shared.install(Paper::new(&cfg).unwrap());
+    let mut direct = Paper::new(&cfg).unwrap();
     let model = Model::<f64, 2, 3, 3>::new(0.02).unwrap();
     let (mut pa, mut pb) = (
         ExactPlant::<3>::new(&model, [0.5, -0.3, 1.3], 2.0),
@@ -41,9 +47,9 @@ fn gains_swap_between_samples_without_a_bump() {
 
 #[test]
 fn interrupt_and_main_loop_threads() {
-    static SHARED: Shared<f64, 2, 3, 3, 8> = Shared::new();
+    static SHARED: Shared<f64, 2, 3, 3> = Shared::new();
     static DONE: AtomicBool = AtomicBool::new(false);
-    SHARED.install(Paper::new(Config::new(0.02, [-20.0, -10.0])).unwrap());
+    SHARED.install(Paper::new(&paper()).unwrap());
     let isr = std::thread::spawn(|| {
         let model = Model::<f64, 2, 3, 3>::new(0.02).unwrap();
         let mut p = ExactPlant::<3>::new(&model, [0.5, -0.3, 1.3], 2.0);

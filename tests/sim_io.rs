@@ -1,5 +1,4 @@
-//! Issue 3: bad scenario files and logs give clear errors naming the field
-//! or line; a failed run writes nothing; replaying a simulated log
+//! Bad scenario files and logs give clear errors naming the field or line; a failed run writes nothing; replaying a simulated log
 //! reproduces the controller that produced it.
 use ddfl::sim::cli::{run, Cli, Command};
 use ddfl::sim::replay::{read_log, replay};
@@ -38,7 +37,23 @@ fn scenario_errors_name_the_field_and_expected_values() {
             GOOD.replace("gains = [-20.0, -10.0]", "gains = [-20.0]"),
             "controller.gains",
         ),
-        (GOOD.replace("m = 3", "m = 7"), "supported"),
+        (
+            GOOD.replace("m = 3", "m = 17"),
+            "supported: rho=1: m in 2..=16",
+        ),
+        (GOOD.replace("gains =", "gainz ="), "gainz"),
+        (GOOD.replace("l = 8", "l = 5"), "controller.l"),
+        (
+            GOOD.replace("l = 8", "l = 8\nbeta_sign = 2"),
+            "beta_sign: expected 1 or -1",
+        ),
+        (
+            GOOD.replace(
+                "l = 8",
+                "l = 8\nexcitation = { kind = \"prbs\", std_dev = 1.0 }",
+            ),
+            "prbs",
+        ),
         (GOOD.replace("rho = 2", "rho = 3"), "controller.rho"),
         (
             GOOD.replace("perturbation = \"0.3sin\"", "perturbation = \"sin\""),

@@ -1,103 +1,10 @@
-//! The controller: configuration, phases (exciting → running, refused) and
+//! The controller: its changing state beside the fixed [`Config`], phases (exciting → running, refused) and
 //! the per-sample entry points that firmware calls.
 
 use crate::{
-    Acceptance, Certificate, ConfigError, Excitation, ExcitationSource, Gains, Identification,
-    Limits, Model, Real, Reconstruction, Reference, Refusal, SafeAction, SampleFault, Window,
+    Certificate, Config, ConfigError, ExcitationSource, Gains, Identification, Model, Real,
+    Reconstruction, Reference, Refusal, SafeAction, SampleFault, Settings, Window,
 };
-
-/// Everything the controller is built from. Validated as a whole by
-/// [`Controller::new`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Config<F, const RHO: usize> {
-    /// Sample period `T` in seconds (> 0).
-    pub sample_period: F,
-    /// Gains K of v = K·(ξ̂ − ξ_ref) + y_ref^(ρ).
-    pub gains: Gains<F, RHO>,
-    /// The reference (zero: regulation to the origin).
-    pub reference: Reference<F, RHO>,
-    /// Actuator limits, rate limit and initial input.
-    pub limits: Limits<F>,
-    /// Plausibility bounds on y: a sample outside `[y_min, y_max]` is
-    /// rejected. Infinite by default (only NaN/±∞ are rejected).
-    pub y_min: F,
-    /// Upper plausibility bound on y.
-    pub y_max: F,
-    /// The output when no control can be computed.
-    pub safe: SafeAction<F>,
-    /// The persistently exciting input of the identification window.
-    pub excitation: Excitation<F>,
-    /// Seed of the excitation (reproducible).
-    pub seed: u64,
-    /// When β̂ is accepted.
-    pub acceptance: Acceptance<F>,
-}
-
-impl<F: Real, const RHO: usize> Config<F, RHO> {
-    /// The paper's defaults for sample period `t` and gains `k`: unit
-    /// Gaussian excitation (clipped at ±4σ), no actuator limits, hold as the
-    /// safe action, seed 1, β_min = 1e-6, no declared sign.
-    pub fn new(t: F, k: [F; RHO]) -> Self {
-        let n2 = (2 * (RHO + 1)) as f64;
-        Self {
-            sample_period: t,
-            gains: Gains(k),
-            reference: Reference::default(),
-            limits: Limits::default(),
-            y_min: F::neg_infinity(),
-            y_max: F::infinity(),
-            safe: SafeAction::Hold,
-            excitation: Excitation::paper(),
-            seed: 1,
-            acceptance: Acceptance {
-                rank_tolerance: F::from_f64(200.0 * n2) * F::epsilon(),
-                max_error_bound: F::from_f64(0.05),
-                y_resolution: F::zero(),
-                beta_min: F::from_f64(1e-6),
-                beta_sign: None,
-                max_excitation_samples: 1000,
-            },
-        }
-    }
-
-    /// Checks every field against each other; the error names the first
-    /// offending group. `l` is the number of regression columns.
-    pub fn validate(&self, l: usize) -> Result<(), ConfigError> {
-        let t = self.sample_period;
-        if !(t.is_finite() && t > F::zero()) {
-            return Err(ConfigError::SamplePeriod);
-        }
-        self.gains.validate()?;
-        self.reference.validate()?;
-        self.limits.validate()?;
-        if self.y_min.is_nan() || self.y_max.is_nan() || self.y_min >= self.y_max {
-            return Err(ConfigError::OutputBounds);
-        }
-        if let SafeAction::Fixed(u) = self.safe {
-            if !(u.is_finite() && u >= self.limits.u_min && u <= self.limits.u_max) {
-                return Err(ConfigError::SafeOutput);
-            }
-        }
-        self.excitation
-            .validate(self.limits.u_min, self.limits.u_max)?;
-        let a = &self.acceptance;
-        if !(a.beta_min.is_finite() && a.beta_min > F::zero()) {
-            return Err(ConfigError::BetaMin);
-        }
-        let pos = |x: F| x.is_finite() && x > F::zero();
-        let res_ok = a.y_resolution.is_finite() && a.y_resolution >= F::zero();
-        let min_samples = (l + RHO + 2) as u64;
-        if !(pos(a.rank_tolerance)
-            && a.rank_tolerance < F::one()
-            && pos(a.max_error_bound)
-            && res_ok
-            && u64::from(a.max_excitation_samples) >= min_samples)
-        {
-            return Err(ConfigError::Acceptance);
-        }
-        Ok(())
-    }
-}
 
 /// The controller's phase.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -153,7 +60,7 @@ pub struct Diagnostics {
 }
 
 #[derive(Clone, Copy, Debug)]
-enum State<F, const N: usize, const M: usize> {
+enum Stage<F, const N: usize, const M: usize> {
     Exciting {
         ident: Identification<F, N>,
         samples: u32,
@@ -172,69 +79,33 @@ struct Pending<F> {
     fault: Option<SampleFault>,
 }
 
-/// The data-driven feedback-linearizing controller.
-///
-/// Const parameters: `RHO` = relative degree ρ, `N` = ρ + 1 (the extended
-/// state dimension; a compile error if different), `M` = reconstruction
-/// window m ≥ ρ + 1, `L` = identification columns l ≥ 2ρ + 2. The paper's
-/// configuration is `Controller<f64, 2, 3, 3, 8>`.
-///
-/// Timeline (no rejected samples): the l regression rows need l + ρ + 1
-/// outputs, so the last row enters in the update of sample l + ρ; sample
-/// l + ρ + 1 still applies the excitation and its update certifies β̂ and
-/// folds the law (two samples share the work); the first closed-loop input
-/// is u(l + ρ + 2), reconstructed from the inputs actually applied
-/// (bumpless).
+/// Everything of a controller that changes from sample to sample: the
+/// windows of y and u, the phase with its identification or reconstruction,
+/// the excitation generator, the certificate, the last input and the
+/// counters. The fixed part is the [`Config`]; [`Controller::reset`]
+/// rebuilds only this.
 #[derive(Clone, Copy, Debug)]
-pub struct Controller<F, const RHO: usize, const N: usize, const M: usize, const L: usize> {
-    config: Config<F, RHO>,
-    model: Model<F, RHO, N, M>,
+pub struct State<F, const N: usize, const M: usize> {
     window: Window<F, M>,
     source: ExcitationSource<F>,
-    state: State<F, N, M>,
+    stage: Stage<F, N, M>,
     certificate: Option<Certificate<F>>,
     pending: Option<Pending<F>>,
     /// Last applied u.
     u_last: F,
-    /// rate·T, or +∞.
-    rate_step: F,
     diagnostics: Diagnostics,
 }
 
-impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
-    Controller<F, RHO, N, M, L>
-{
-    const SHAPE: () = {
-        assert!(
-            L >= 2 * N,
-            "the identification needs l >= 2 rho + 2 columns"
-        );
-        assert!(L <= 60000, "l is limited to 60000");
-        assert!(M <= 1024, "m is limited to 1024");
-    };
-
-    /// Validates `config` and builds the controller: the model matrices
-    /// (depending on T, ρ, m only) are computed here, once.
-    ///
-    /// Errors: the first invalid group of settings as a [`ConfigError`].
-    /// Never panics.
-    pub fn new(config: Config<F, RHO>) -> Result<Self, ConfigError> {
-        #[allow(clippy::let_unit_value)]
-        let () = Self::SHAPE;
-        config.validate(L)?;
-        let model = Model::new(config.sample_period)?;
-        let rate_step = match config.limits.rate {
-            Some(r) => r * config.sample_period,
-            None => F::infinity(),
-        };
+impl<F: Real, const N: usize, const M: usize> State<F, N, M> {
+    /// The state right after construction for `config` (same seed: same
+    /// excitation sequence). O(m); no model is built.
+    fn new<const RHO: usize>(config: &Config<F, RHO, N, M>) -> Self {
         let mut source = ExcitationSource::new(config.seed);
         let next_u = source.next_sample(&config.excitation);
-        Ok(Self {
-            config,
-            model,
+        Self {
             window: Window::new(config.limits.u_initial),
             source,
-            state: State::Exciting {
+            stage: Stage::Exciting {
                 ident: Identification::new(),
                 samples: 0,
                 next_u,
@@ -243,9 +114,54 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
             certificate: None,
             pending: None,
             u_last: config.limits.u_initial,
-            rate_step,
             diagnostics: Diagnostics::default(),
-        })
+        }
+    }
+}
+
+/// The data-driven feedback-linearizing controller: a fixed [`Config`]
+/// (the validated settings and the model) and its changing [`State`].
+///
+/// Const parameters (storage sizes): `RHO` = relative degree ρ, `N` = ρ + 1
+/// (the extended state dimension; a compile error if different), `M` =
+/// reconstruction window m ≥ ρ + 1. The number of identification columns l
+/// is a setting ([`Settings::l`]). The paper's configuration is
+/// `Controller<f64, 2, 3, 3>` with l = 8 ([`crate::PaperController`]).
+///
+/// Timeline (no rejected samples): the l regression rows need l + ρ + 1
+/// outputs, so the last row enters in the update of sample l + ρ; sample
+/// l + ρ + 1 still applies the excitation and its update certifies β̂ and
+/// folds the law (two samples share the work); the first closed-loop input
+/// is u(l + ρ + 2), reconstructed from the inputs actually applied
+/// (bumpless).
+#[derive(Clone, Copy, Debug)]
+pub struct Controller<F, const RHO: usize, const N: usize, const M: usize> {
+    config: Config<F, RHO, N, M>,
+    state: State<F, N, M>,
+}
+
+impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RHO, N, M> {
+    const SHAPE: () = {
+        assert!(M <= 1024, "m is limited to 1024");
+    };
+
+    /// Validates `settings` and builds the controller: the model matrices
+    /// (depending on T, ρ, m only) are computed here, once.
+    ///
+    /// Errors: the first invalid group of settings as a [`ConfigError`]
+    /// (see [`Config::new`]). Never panics.
+    pub fn new(settings: &Settings<F>) -> Result<Self, ConfigError> {
+        Config::new(settings).map(Self::from_config)
+    }
+
+    /// A controller in its initial state for an already validated `config`.
+    pub fn from_config(config: Config<F, RHO, N, M>) -> Self {
+        #[allow(clippy::let_unit_value)]
+        let () = Self::SHAPE;
+        Self {
+            state: State::new(&config),
+            config,
+        }
     }
 
     /// One control period, the one-call form: takes y(k), returns u(k) and
@@ -279,7 +195,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// not called, the next `output` runs it first).
     #[inline]
     pub fn output(&mut self, y: F) -> F {
-        if self.pending.is_some() {
+        if self.state.pending.is_some() {
             self.update();
         }
         let sample = self.classify(y);
@@ -289,7 +205,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// The minimum-latency half of [`Controller::step_missed`].
     #[inline]
     pub fn output_missed(&mut self) -> F {
-        if self.pending.is_some() {
+        if self.state.pending.is_some() {
             self.update();
         }
         self.output_sample(Err(SampleFault::Missed))
@@ -302,8 +218,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// last applied u.
     #[inline]
     pub fn command(&self, y: F) -> F {
-        if self.pending.is_some() {
-            return self.u_last;
+        if self.state.pending.is_some() {
+            return self.state.u_last;
         }
         let (wanted, _, _) = self.decide(self.classify(y));
         self.limited(wanted)
@@ -323,10 +239,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// The wanted (unlimited) u, the fault, and the y to record.
     #[inline(always)]
     fn decide(&self, sample: Result<F, SampleFault>) -> (F, Option<SampleFault>, Option<F>) {
-        let (u, fault, y) = match (&self.state, sample) {
-            (State::Exciting { next_u, .. }, Ok(y)) => (Some(*next_u), None, Some(y)),
-            (State::Running(r), Ok(y)) if r.ready => {
-                let u = r.law_value(y, self.window.y[0]);
+        let (u, fault, y) = match (&self.state.stage, sample) {
+            (Stage::Exciting { next_u, .. }, Ok(y)) => (Some(*next_u), None, Some(y)),
+            (Stage::Running(r), Ok(y)) if r.ready => {
+                let u = r.law_value(y, self.state.window.y[0]);
                 if u.is_finite() {
                     (Some(u), None, Some(y))
                 } else {
@@ -338,7 +254,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         };
         let wanted = match (u, self.config.safe) {
             (Some(u), _) => u,
-            (None, SafeAction::Hold) => self.u_last,
+            (None, SafeAction::Hold) => self.state.u_last,
             (None, SafeAction::Fixed(v)) => v,
         };
         (wanted, fault, y)
@@ -350,7 +266,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         // `u` and `u_last` are finite here; plain comparisons (not the
         // NaN-aware max/min) keep this path short.
         let lim = &self.config.limits;
-        let (a, b) = (self.u_last - self.rate_step, self.u_last + self.rate_step);
+        let (a, b) = (
+            self.state.u_last - self.config.rate_step,
+            self.state.u_last + self.config.rate_step,
+        );
         let lo = if a > lim.u_min { a } else { lim.u_min };
         let hi = if b < lim.u_max { b } else { lim.u_max };
         if u < lo {
@@ -365,7 +284,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     #[inline(always)]
     fn output_sample(&mut self, sample: Result<F, SampleFault>) -> F {
         let (wanted, fault, y) = self.decide(sample);
-        let d = &mut self.diagnostics;
+        let d = &mut self.state.diagnostics;
         match fault {
             Some(SampleFault::Missed) => d.missed = d.missed.saturating_add(1),
             Some(SampleFault::Anomaly) => {
@@ -377,10 +296,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         }
         let u = self.limited(wanted);
         if u != wanted {
-            self.diagnostics.saturated = self.diagnostics.saturated.saturating_add(1);
+            self.state.diagnostics.saturated = self.state.diagnostics.saturated.saturating_add(1);
         }
-        self.u_last = u;
-        self.pending = Some(Pending { y, u, fault });
+        self.state.u_last = u;
+        self.state.pending = Some(Pending { y, u, fault });
         u
     }
 
@@ -390,9 +309,9 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// Without a preceding [`Controller::output`] it only reports the status.
     #[inline]
     pub fn update(&mut self) -> Output<F, RHO> {
-        if self.pending.is_none() {
+        if self.state.pending.is_none() {
             return Output {
-                u: self.u_last,
+                u: self.state.u_last,
                 phase: self.phase(),
                 estimate: None,
                 fault: None,
@@ -400,9 +319,9 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         }
         // The pending sample is taken by the phase's function, so that the
         // caller's frame holds no copy of it.
-        match self.state {
-            State::Running(_) => self.update_running(),
-            State::Exciting { complete: true, .. } => self.hand_over(),
+        match self.state.stage {
+            Stage::Running(_) => self.update_running(),
+            Stage::Exciting { complete: true, .. } => self.hand_over(),
             _ => self.update_identifying(),
         }
     }
@@ -410,9 +329,9 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// Takes the pending sample (the three callers run only with one).
     #[inline(always)]
     fn take_pending(&mut self) -> Pending<F> {
-        self.pending.take().unwrap_or(Pending {
+        self.state.pending.take().unwrap_or(Pending {
             y: None,
-            u: self.u_last,
+            u: self.state.u_last,
             fault: None,
         })
     }
@@ -425,9 +344,9 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         let mut fault = p.fault;
         let mut estimate = None;
         let mut y = p.y;
-        if let State::Running(r) = &mut self.state {
+        if let Stage::Running(r) = &mut self.state.stage {
             if let (Some(yk), true) = (y, r.ready && fault.is_none()) {
-                let x = r.estimate(&self.model, yk, self.window.y[0]);
+                let x = r.estimate(&self.config.model, yk, self.state.window.y[0]);
                 if x.iter().all(|v| v.is_finite()) {
                     let mut xi = [F::zero(); RHO];
                     for (a, b) in xi.iter_mut().zip(x.iter()) {
@@ -439,13 +358,14 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
                     });
                 } else {
                     fault = Some(SampleFault::Anomaly);
-                    self.diagnostics.anomalies = self.diagnostics.anomalies.saturating_add(1);
-                    self.diagnostics.anomaly_latched = true;
+                    self.state.diagnostics.anomalies =
+                        self.state.diagnostics.anomalies.saturating_add(1);
+                    self.state.diagnostics.anomaly_latched = true;
                     y = None;
                 }
             }
-            self.window.push(y, p.u);
-            r.prepare(&self.model, &self.window);
+            self.state.window.push(y, p.u);
+            r.prepare(&self.config.model, &self.state.window);
         }
         Output {
             u: p.u,
@@ -462,14 +382,14 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     #[inline(never)]
     fn update_identifying(&mut self) -> Output<F, RHO> {
         let p = self.take_pending();
-        if let State::Exciting { ident, samples, .. } = &mut self.state {
-            if usize::from(ident.rows()) < L {
-                let inputs = self.window.inputs_oldest_first::<N>();
-                ident.push(p.y, &inputs, usize::from(self.window.inputs) >= N);
+        if let Stage::Exciting { ident, samples, .. } = &mut self.state.stage {
+            if ident.rows() < self.config.l {
+                let inputs = self.state.window.inputs_oldest_first::<N>();
+                ident.push(p.y, &inputs, usize::from(self.state.window.inputs) >= N);
             }
             *samples = samples.saturating_add(1);
         }
-        self.window.push(p.y, p.u);
+        self.state.window.push(p.y, p.u);
         self.advance();
         Output {
             u: p.u,
@@ -485,10 +405,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// so reconstruction and identification stay consistent with the plant.
     /// A non-finite `u_applied` is ignored (the commanded u is recorded).
     pub fn update_applied(&mut self, u_applied: F) -> Output<F, RHO> {
-        if let Some(p) = self.pending.as_mut() {
+        if let Some(p) = self.state.pending.as_mut() {
             if u_applied.is_finite() {
                 p.u = u_applied;
-                self.u_last = u_applied;
+                self.state.u_last = u_applied;
             }
         }
         self.update()
@@ -497,8 +417,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// Phase transitions of the identification window.
     #[inline(always)]
     fn advance(&mut self) {
-        match &mut self.state {
-            State::Exciting {
+        match &mut self.state.stage {
+            Stage::Exciting {
                 ident,
                 samples,
                 next_u,
@@ -507,16 +427,16 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
                 // The sample that completes the l rows keeps exciting; the next
                 // one certifies and folds ([`Self::hand_over`]), so the two
                 // costs fall on two samples.
-                if usize::from(ident.rows()) >= L && !*complete {
+                if ident.rows() >= self.config.l && !*complete {
                     *complete = true;
-                    *next_u = self.source.next_sample(&self.config.excitation);
+                    *next_u = self.state.source.next_sample(&self.config.excitation);
                 } else if *samples >= self.config.acceptance.max_excitation_samples {
-                    self.state = State::Refused(Refusal::ExcitationTimeout);
+                    self.state.stage = Stage::Refused(Refusal::ExcitationTimeout);
                 } else {
-                    *next_u = self.source.next_sample(&self.config.excitation);
+                    *next_u = self.state.source.next_sample(&self.config.excitation);
                 }
             }
-            State::Running(_) | State::Refused(_) => {}
+            Stage::Running(_) | Stage::Refused(_) => {}
         }
     }
 
@@ -528,10 +448,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     #[inline(never)]
     fn hand_over(&mut self) -> Output<F, RHO> {
         let p = self.take_pending();
-        if let State::Exciting { samples, .. } = &mut self.state {
+        if let Stage::Exciting { samples, .. } = &mut self.state.stage {
             *samples = samples.saturating_add(1);
         }
-        self.window.push(p.y, p.u);
+        self.state.window.push(p.y, p.u);
         let fault = p.fault;
         if let Some(beta_hat) = self.certify() {
             self.fold(beta_hat);
@@ -539,7 +459,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
         Output {
             // The u just recorded (read back, so that no float is held
             // across the stages).
-            u: self.window.u[0],
+            u: self.state.window.u[0],
             phase: self.phase(),
             estimate: None,
             fault,
@@ -550,14 +470,14 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// the controller is left refused.
     #[inline(always)]
     fn certify(&mut self) -> Option<F> {
-        let State::Exciting { ident, .. } = &mut self.state else {
+        let Stage::Exciting { ident, .. } = &mut self.state.stage else {
             return None;
         };
-        let cert = self.certificate.insert(Certificate::empty());
-        let refusal = ident.certify(self.model.inv_gamma0, &self.config.acceptance, cert);
+        let cert = self.state.certificate.insert(Certificate::empty());
+        let refusal = ident.certify(self.config.model.inv_gamma0, &self.config.acceptance, cert);
         match refusal {
             Some(r) => {
-                self.state = State::Refused(r);
+                self.state.stage = Stage::Refused(r);
                 None
             }
             None => Some(cert.beta_hat),
@@ -569,10 +489,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     #[inline(never)]
     fn fold(&mut self, beta_hat: F) {
         let (q, c) = law_coefficients(&self.config, beta_hat);
-        self.state = State::Running(Reconstruction::empty());
-        if let State::Running(r) = &mut self.state {
-            r.init(&self.model, beta_hat, &q, c);
-            r.prepare(&self.model, &self.window);
+        self.state.stage = Stage::Running(Reconstruction::empty());
+        if let Stage::Running(r) = &mut self.state.stage {
+            r.init(&self.config.model, beta_hat, &q, c);
+            r.prepare(&self.config.model, &self.state.window);
         }
     }
 
@@ -581,9 +501,9 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// Window and limits are kept; the loop opens until the new window
     /// completes.
     pub fn restart_excitation(&mut self) {
-        self.pending = None;
-        let next_u = self.source.next_sample(&self.config.excitation);
-        self.state = State::Exciting {
+        self.state.pending = None;
+        let next_u = self.state.source.next_sample(&self.config.excitation);
+        self.state.stage = Stage::Exciting {
             ident: Identification::new(),
             samples: 0,
             next_u,
@@ -596,16 +516,15 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// [`Controller::set_gains`] / [`Controller::set_reference`] are kept.
     /// With the same configuration in force, the same inputs then give
     /// bit-identical outputs.
+    ///
+    /// Cost: the state only, O(m); the model is not rebuilt.
     pub fn reset(&mut self) {
-        let config = self.config;
-        if let Ok(fresh) = Self::new(config) {
-            *self = fresh;
-        }
+        self.state = State::new(&self.config);
     }
 
     /// Clears the latched anomaly flag.
     pub fn clear_anomaly(&mut self) {
-        self.diagnostics.anomaly_latched = false;
+        self.state.diagnostics.anomaly_latched = false;
     }
 
     /// Installs new gains between samples, without re-identification or a
@@ -627,60 +546,65 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     }
 
     fn refold(&mut self) {
-        if let State::Running(r) = &mut self.state {
+        if let Stage::Running(r) = &mut self.state.stage {
             let (q, c) = law_coefficients(&self.config, r.beta_hat);
-            r.fold_law(&self.model, &q, c);
-            r.prepare(&self.model, &self.window);
+            r.fold_law(&self.config.model, &q, c);
+            r.prepare(&self.config.model, &self.state.window);
         }
     }
 
     /// The current phase.
     pub fn phase(&self) -> Phase {
-        match &self.state {
-            State::Exciting { .. } => Phase::Exciting,
-            State::Running(r) if r.ready => Phase::Running,
-            State::Running(_) => Phase::Recovering,
-            State::Refused(r) => Phase::Refused(*r),
+        match &self.state.stage {
+            Stage::Exciting { .. } => Phase::Exciting,
+            Stage::Running(r) if r.ready => Phase::Running,
+            Stage::Running(_) => Phase::Recovering,
+            Stage::Refused(r) => Phase::Refused(*r),
         }
     }
 
     /// β̂ once the identification has been accepted.
     pub fn beta_hat(&self) -> Option<F> {
-        match &self.state {
-            State::Running(r) => Some(r.beta_hat),
+        match &self.state.stage {
+            Stage::Running(r) => Some(r.beta_hat),
             _ => None,
         }
     }
 
     /// The certificate of the last completed identification window.
     pub fn certificate(&self) -> Option<&Certificate<F>> {
-        self.certificate.as_ref()
+        self.state.certificate.as_ref()
     }
 
     /// Counters of rejected, missed and anomalous samples.
     pub fn diagnostics(&self) -> Diagnostics {
-        self.diagnostics
+        self.state.diagnostics
     }
 
-    /// The validated configuration (with the gains and reference in force).
-    pub fn config(&self) -> &Config<F, RHO> {
+    /// The fixed configuration (with the gains and reference in force).
+    pub fn config(&self) -> &Config<F, RHO, N, M> {
         &self.config
     }
 
     /// The model matrices built at construction.
     pub fn model(&self) -> &Model<F, RHO, N, M> {
-        &self.model
+        &self.config.model
+    }
+
+    /// The changing state.
+    pub fn state(&self) -> &State<F, N, M> {
+        &self.state
     }
 
     /// The last applied input.
     pub fn last_input(&self) -> F {
-        self.u_last
+        self.state.u_last
     }
 }
 
 /// The law u = β̂⁻¹(−α̂ + K(ξ̂ − ξ_ref) + y_ref^(ρ)) as q·x̄̂ + c.
-fn law_coefficients<F: Real, const RHO: usize, const N: usize>(
-    config: &Config<F, RHO>,
+fn law_coefficients<F: Real, const RHO: usize, const N: usize, const M: usize>(
+    config: &Config<F, RHO, N, M>,
     beta_hat: F,
 ) -> ([F; N], F) {
     let inv = F::one() / beta_hat;

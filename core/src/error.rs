@@ -3,18 +3,22 @@
 
 use core::fmt;
 
-/// An invalid configuration, reported by [`crate::Controller::new`] (and by the
-/// setters that install new gains, references or limits). Nothing is built.
+/// An invalid configuration, reported by [`crate::Config::new`] and
+/// [`crate::Controller::new`] (and by [`crate::Controller::set_gains`],
+/// [`crate::Controller::set_reference`] and [`crate::Gains::from_poles`]).
+/// Nothing is built or changed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ConfigError {
     /// `T` is not finite or not strictly positive, or so small that
     /// `T^ρ/ρ!` underflows in the scalar type.
     SamplePeriod,
-    /// A gain of `K` is not finite.
+    /// A gain of `K` is not finite, or the settings hold a number of gains
+    /// other than ρ.
     Gains,
     /// The desired poles are not finite or not closed under conjugation.
     Poles,
-    /// A reference value is not finite.
+    /// A reference value is not finite, or the settings' reference is
+    /// neither empty nor ρ + 1 values.
     Reference,
     /// `u_min`/`u_max` are not finite or `u_min ≥ u_max`, or the rate limit
     /// or the initial input is invalid.
@@ -31,21 +35,30 @@ pub enum ConfigError {
     /// One of the identification acceptance thresholds (rank tolerance,
     /// error bound, resolution, excitation timeout) is invalid.
     Acceptance,
+    /// The number of identification columns l is outside
+    /// 2ρ + 2 ..= [`crate::MAX_COLUMNS`].
+    Columns,
+    /// The estimator's pseudo-inverse (OᵀO)⁻¹Oᵀ could not be formed (a
+    /// vanishing pivot of the Vandermonde factor; not reachable for
+    /// m ≥ ρ + 1, reported rather than assumed).
+    Model,
 }
 
 impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
             Self::SamplePeriod => "sample period T must be finite and > 0 (and T^rho/rho! representable)",
-            Self::Gains => "gains K must be finite",
+            Self::Gains => "gains K must be rho finite values",
             Self::Poles => "poles must be finite and closed under complex conjugation",
-            Self::Reference => "reference values must be finite",
+            Self::Reference => "reference must be empty or rho + 1 finite values",
             Self::ActuatorLimits => "actuator limits need finite u_min < u_max, a finite rate limit > 0 and an initial u inside the limits",
             Self::OutputBounds => "output plausibility bounds need y_min < y_max (infinite allowed)",
             Self::Excitation => "excitation parameters must be finite, > 0, and its range inside [u_min, u_max]",
             Self::SafeOutput => "fixed safe output must be finite and inside [u_min, u_max]",
             Self::BetaMin => "beta_min must be finite and > 0",
             Self::Acceptance => "identification thresholds must be finite and > 0 (rank tolerance < 1, timeout >= l + rho + 2)",
+            Self::Columns => "identification columns l must be in 2 rho + 2 ..= 60000",
+            Self::Model => "the estimator's pseudo-inverse could not be formed",
         })
     }
 }

@@ -7,6 +7,10 @@
 use crate::{ConfigError, Real};
 
 /// The shape of the excitation input. Amplitudes are in the units of `u`.
+///
+/// In a scenario file: `excitation = { kind = "gaussian", std_dev = 1.0,
+/// bound = 4.0 }` or `{ kind = "prbs", amplitude = 1.0, hold = 2 }`
+/// (`mean` defaults to 0, `hold` to 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Excitation<F> {
     /// u = mean + clamp(σ·n, −bound, +bound), n ~ N(0, 1) (inverse CDF of a
@@ -32,6 +36,110 @@ pub enum Excitation<F> {
     },
 }
 
+/// The table form of [`Excitation`] in scenario files: flat, tagged by
+/// `kind` (an internally tagged serde enum would need `alloc`).
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, rename = "excitation")]
+struct ExcitationTable<F> {
+    kind: ExcitationKind,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    mean: Option<F>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    std_dev: Option<F>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    bound: Option<F>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    amplitude: Option<F>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    hold: Option<u16>,
+}
+
+#[cfg(feature = "serde")]
+#[derive(Clone, Copy, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum ExcitationKind {
+    Gaussian,
+    Prbs,
+}
+
+#[cfg(feature = "serde")]
+impl<F: Real + serde::Serialize> serde::Serialize for Excitation<F> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let t = match *self {
+            Self::Gaussian {
+                mean,
+                std_dev,
+                bound,
+            } => ExcitationTable {
+                kind: ExcitationKind::Gaussian,
+                mean: Some(mean),
+                std_dev: Some(std_dev),
+                bound: Some(bound),
+                amplitude: None,
+                hold: None,
+            },
+            Self::Prbs {
+                mean,
+                amplitude,
+                hold,
+            } => ExcitationTable {
+                kind: ExcitationKind::Prbs,
+                mean: Some(mean),
+                std_dev: None,
+                bound: None,
+                amplitude: Some(amplitude),
+                hold: Some(hold),
+            },
+        };
+        t.serialize(s)
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<'de, F: Real + serde::Deserialize<'de>> serde::Deserialize<'de> for Excitation<F> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let t = ExcitationTable::<F>::deserialize(d)?;
+        let need =
+            |v: Option<F>, name: &'static str| v.ok_or_else(|| D::Error::missing_field(name));
+        let mean = t.mean.unwrap_or_else(F::zero);
+        match t.kind {
+            ExcitationKind::Gaussian => {
+                if t.amplitude.is_some() || t.hold.is_some() {
+                    return Err(D::Error::custom(
+                        "a gaussian excitation takes mean, std_dev and bound (amplitude and hold are prbs fields)",
+                    ));
+                }
+                Ok(Self::Gaussian {
+                    mean,
+                    std_dev: need(t.std_dev, "std_dev")?,
+                    bound: need(t.bound, "bound")?,
+                })
+            }
+            ExcitationKind::Prbs => {
+                if t.std_dev.is_some() || t.bound.is_some() {
+                    return Err(D::Error::custom(
+                        "a prbs excitation takes mean, amplitude and hold (std_dev and bound are gaussian fields)",
+                    ));
+                }
+                Ok(Self::Prbs {
+                    mean,
+                    amplitude: need(t.amplitude, "amplitude")?,
+                    hold: t.hold.unwrap_or(1),
+                })
+            }
+        }
+    }
+}
+
+impl<F: Real> Default for Excitation<F> {
+    /// The paper's excitation ([`Excitation::paper`]).
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
 impl<F: Real> Excitation<F> {
     /// The paper's excitation: unit-variance Gaussian, clipped at ±4σ.
     pub fn paper() -> Self {
@@ -39,6 +147,31 @@ impl<F: Real> Excitation<F> {
             mean: F::zero(),
             std_dev: F::one(),
             bound: F::from_f64(4.0),
+        }
+    }
+
+    /// The same shape in another scalar type (values rounded to nearest).
+    pub fn to_scalar<G: Real>(&self) -> Excitation<G> {
+        let c = |x: F| G::from_f64(x.to_f64());
+        match *self {
+            Self::Gaussian {
+                mean,
+                std_dev,
+                bound,
+            } => Excitation::Gaussian {
+                mean: c(mean),
+                std_dev: c(std_dev),
+                bound: c(bound),
+            },
+            Self::Prbs {
+                mean,
+                amplitude,
+                hold,
+            } => Excitation::Prbs {
+                mean: c(mean),
+                amplitude: c(amplitude),
+                hold,
+            },
         }
     }
 
@@ -84,17 +217,17 @@ impl<F: Real> Excitation<F> {
 /// SplitMix64: a 64-bit generator with a full period, used to seed and to
 /// drive the excitation. Reproducible on every target.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct SplitMix64(u64);
+pub(crate) struct SplitMix64(u64);
 
 impl SplitMix64 {
     /// A generator started from `seed`.
-    pub const fn new(seed: u64) -> Self {
+    pub(crate) const fn new(seed: u64) -> Self {
         Self(seed)
     }
 
     /// The next 64 random bits.
     #[inline]
-    pub fn next_u64(&mut self) -> u64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -177,7 +310,7 @@ fn normal_quantile<F: Real>(p: F) -> F {
 
 /// The state of the excitation generator (the shape lives in the configuration).
 #[derive(Clone, Copy, Debug)]
-pub struct ExcitationSource<F> {
+pub(crate) struct ExcitationSource<F> {
     _scalar: core::marker::PhantomData<F>,
     rng: SplitMix64,
     /// The PRBS register and hold counter.
@@ -187,7 +320,7 @@ pub struct ExcitationSource<F> {
 
 impl<F: Real> ExcitationSource<F> {
     /// A source seeded with `seed`.
-    pub fn new(seed: u64) -> Self {
+    pub(crate) fn new(seed: u64) -> Self {
         let mut rng = SplitMix64::new(seed);
         // A non-zero 31-bit LFSR state derived from the seed.
         let lfsr = ((rng.next_u64() >> 33) as u32 & 0x7FFF_FFFF) | 1;
@@ -209,7 +342,7 @@ impl<F: Real> ExcitationSource<F> {
     /// Fixed cost per call (at most one `ln` and one `sqrt`). Out of line,
     /// so that its frame is not added to its caller's.
     #[inline(never)]
-    pub fn next_sample(&mut self, shape: &Excitation<F>) -> F {
+    pub(crate) fn next_sample(&mut self, shape: &Excitation<F>) -> F {
         match *shape {
             Excitation::Gaussian {
                 mean,
@@ -239,6 +372,73 @@ impl<F: Real> ExcitationSource<F> {
                     mean - amplitude
                 }
             }
+        }
+    }
+}
+
+/// The excitation is reproducible from its seed and has the statistics it
+/// claims (n = 200 000: the standard error of the mean is 1/√n ≈ 0.0022
+/// and of the variance √(2/n) ≈ 0.0032; bounds are ~4.5 σ).
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gaussian_is_standard_normal_and_reproducible() {
+        let shape = Excitation::Gaussian {
+            mean: 0.0,
+            std_dev: 1.0,
+            bound: 10.0,
+        };
+        let n = 200_000;
+        let mut s = ExcitationSource::<f64>::new(42);
+        let v: Vec<f64> = (0..n).map(|_| s.next_sample(&shape)).collect();
+        let mean = v.iter().sum::<f64>() / n as f64;
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+        let tail = v.iter().filter(|x| x.abs() > 1.96).count() as f64 / n as f64;
+        assert!(mean.abs() < 0.01, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.015, "variance {var}");
+        assert!((tail - 0.05).abs() < 0.003, "P(|n| > 1.96) = {tail}");
+        let mut again = ExcitationSource::<f64>::new(42);
+        assert!(v.iter().take(100).all(|&x| x == again.next_sample(&shape)));
+        let mut other = ExcitationSource::<f64>::new(43);
+        assert!(v.iter().take(100).any(|&x| x != other.next_sample(&shape)));
+        // f32 draws the same uniforms: the same sequence up to f32 rounding. The
+        // rational's coefficients (up to ≈ 3e2) cancel to O(1), so f32 loses
+        // ≈ 3e2·ε₃₂·|x| ≈ 1e-4 at |x| ≈ 5.
+        let mut s32 = ExcitationSource::<f32>::new(42);
+        let d = v
+            .iter()
+            .take(1000)
+            .map(|&x| {
+                (x - f64::from(s32.next_sample(&Excitation::Gaussian {
+                    mean: 0.0,
+                    std_dev: 1.0,
+                    bound: 10.0,
+                })))
+                .abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(d < 1e-3, "max |f32 - f64| = {d:e}");
+    }
+
+    #[test]
+    fn prbs_is_balanced_and_holds_its_bits() {
+        let shape = Excitation::Prbs {
+            mean: 0.5,
+            amplitude: 2.0,
+            hold: 3,
+        };
+        let mut s = ExcitationSource::<f64>::new(7);
+        let v: Vec<f64> = (0..30_000).map(|_| s.next_sample(&shape)).collect();
+        assert!(v.iter().all(|&x| x == 2.5 || x == -1.5));
+        let high = v.iter().filter(|&&x| x > 0.5).count() as f64 / v.len() as f64;
+        assert!((high - 0.5).abs() < 0.02, "{high}");
+        for chunk in v.chunks_exact(3) {
+            assert!(
+                chunk[0] == chunk[1] && chunk[1] == chunk[2],
+                "bit not held for 3 samples"
+            );
         }
     }
 }

@@ -28,36 +28,47 @@
 //! f32) makes the factor non-finite, and the window is refused; it never
 //! yields a β̂.
 
-use crate::{Real, Refusal};
+use crate::{ConfigError, Real, Refusal, Sign};
 
-/// Thresholds under which the identified β̂ is accepted.
+/// Thresholds under which the identified β̂ is accepted (validated from
+/// [`crate::Settings`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Acceptance<F> {
+pub(crate) struct Acceptance<F> {
     /// A column of 𝒵₀ counts as independent when |R_ii| > tol·‖column i‖
     /// (the sine of its angle to the previous columns). Default `200·(2ρ+2)·ε`.
-    pub rank_tolerance: F,
+    pub(crate) rank_tolerance: F,
     /// Refuse when the estimated relative error of β̂,
     /// [`Certificate::error_bound`], exceeds this. Default `0.05`.
-    pub max_error_bound: F,
+    pub(crate) max_error_bound: F,
     /// Resolution of the measurement `y` (e.g. one ADC step), used in the
     /// error estimate; `0` means only the scalar type's rounding.
-    pub y_resolution: F,
+    pub(crate) y_resolution: F,
     /// Refuse when |β̂| < `beta_min` (> 0). Default `1e-6`.
-    pub beta_min: F,
+    pub(crate) beta_min: F,
     /// The sign of β if known: refuse a β̂ of the other sign.
-    pub beta_sign: Option<Sign>,
+    pub(crate) beta_sign: Option<Sign>,
     /// Refuse with [`Refusal::ExcitationTimeout`] when the window has not
     /// completed after this many samples (bad samples drop rows).
-    pub max_excitation_samples: u32,
+    pub(crate) max_excitation_samples: u32,
 }
 
-/// A declared sign of β.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Sign {
-    /// β > 0.
-    Positive,
-    /// β < 0.
-    Negative,
+impl<F: Real> Acceptance<F> {
+    /// Checks the thresholds; `min_samples` = l + ρ + 2, the shortest
+    /// window.
+    pub(crate) fn validate(&self, min_samples: usize) -> Result<(), ConfigError> {
+        let pos = |x: F| x.is_finite() && x > F::zero();
+        let res_ok = self.y_resolution.is_finite() && self.y_resolution >= F::zero();
+        if pos(self.rank_tolerance)
+            && self.rank_tolerance < F::one()
+            && pos(self.max_error_bound)
+            && res_ok
+            && self.max_excitation_samples as usize >= min_samples
+        {
+            Ok(())
+        } else {
+            Err(ConfigError::Acceptance)
+        }
+    }
 }
 
 /// The data-quality certificate computed when the excitation window
@@ -90,7 +101,7 @@ pub struct Certificate<F> {
 }
 
 impl<F: Real> Certificate<F> {
-    /// Nothing certified yet (overwritten by [`Identification::certify`]).
+    /// Nothing certified yet (overwritten when the window completes).
     pub(crate) fn empty() -> Self {
         Self {
             rank: 0,
@@ -183,7 +194,7 @@ fn roots_in_place<F: Real>(v: &mut [F]) {
 /// The streaming least-squares state of the β regression (2ρ+2 unknowns),
 /// `N = ρ + 1`. R = [[R₁₁, R₁₂], [0, R₂₂]] is kept in N × N blocks.
 #[derive(Clone, Copy, Debug)]
-pub struct Identification<F, const N: usize> {
+pub(crate) struct Identification<F, const N: usize> {
     /// The factor in blocks: R̄ (strictly upper part) with the weights d on
     /// the diagonal, and z̄. [`Self::certify`] consumes it in place (z̄
     /// becomes θ, R̄ becomes R̄⁻¹); R = D^{1/2}·R̄ is never formed.
@@ -203,15 +214,9 @@ pub struct Identification<F, const N: usize> {
     rows: u16,
 }
 
-impl<F: Real, const N: usize> Default for Identification<F, N> {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
 impl<F: Real, const N: usize> Identification<F, N> {
     /// An empty regression.
-    pub fn new() -> Self {
+    pub(crate) fn new() -> Self {
         let z = F::zero();
         Self {
             r11: [[z; N]; N],
@@ -228,7 +233,7 @@ impl<F: Real, const N: usize> Identification<F, N> {
     }
 
     /// Regression rows accumulated so far.
-    pub fn rows(&self) -> u16 {
+    pub(crate) fn rows(&self) -> u16 {
         self.rows
     }
 
@@ -243,7 +248,7 @@ impl<F: Real, const N: usize> Identification<F, N> {
     /// Givens rotations (2ρ+2 divisions, no square root). Out of line, so
     /// that its frame is not added to its caller's.
     #[inline(never)]
-    pub fn push(&mut self, y: Option<F>, inputs: &[F; N], inputs_known: bool) {
+    pub(crate) fn push(&mut self, y: Option<F>, inputs: &[F; N], inputs_known: bool) {
         let Some(y) = y else {
             self.y_run = 0;
             return;
@@ -330,7 +335,7 @@ impl<F: Real, const N: usize> Identification<F, N> {
     /// time. Square roots are [`Real::root`]: inline for f32, so the stages
     /// are leaves.
     #[inline(always)]
-    pub fn certify(
+    pub(crate) fn certify(
         &mut self,
         inv_gamma0: F,
         acc: &Acceptance<F>,

@@ -1,6 +1,6 @@
 //! The feedback law u = β̂⁻¹(−α̂ + v), v = K·(ξ̂ − ξ_ref) + y_ref^(ρ)
 //! (paper §IV and Theorem 1, extended by a reference), the gains, the
-//! actuator limits and the safe action.
+//! actuator limits and the safe action (set through [`crate::Settings`]).
 
 use crate::{ConfigError, Real};
 use nalgebra::Complex;
@@ -120,32 +120,21 @@ impl<F: Real, const RHO: usize> Reference<F, RHO> {
 /// Actuator limits. The applied u always lies in `[u_min, u_max]` and, with a
 /// rate limit, within `rate·T` of the previous applied u.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Limits<F> {
+pub(crate) struct Limits<F> {
     /// Lower limit (may be −∞).
-    pub u_min: F,
+    pub(crate) u_min: F,
     /// Upper limit (may be +∞), `> u_min`.
-    pub u_max: F,
+    pub(crate) u_max: F,
     /// Maximum |du/dt| in units of u per second, `> 0`; `None` = unlimited.
-    pub rate: Option<F>,
+    pub(crate) rate: Option<F>,
     /// The input applied before the first sample (the "previous u" of
     /// sample 0, for hold and rate limit); inside the limits.
-    pub u_initial: F,
-}
-
-impl<F: Real> Default for Limits<F> {
-    fn default() -> Self {
-        Self {
-            u_min: F::neg_infinity(),
-            u_max: F::infinity(),
-            rate: None,
-            u_initial: F::zero(),
-        }
-    }
+    pub(crate) u_initial: F,
 }
 
 impl<F: Real> Limits<F> {
     /// Checks `u_min < u_max` (no NaN), the rate and the initial input.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
         let rate_ok = self.rate.is_none_or(|r| r.is_finite() && r > F::zero());
         let init_ok = self.u_initial.is_finite()
             && self.u_initial >= self.u_min
@@ -161,7 +150,7 @@ impl<F: Real> Limits<F> {
 /// What the controller outputs when it cannot compute a control (rejected or
 /// missed sample, window refilling, anomaly, refused identification).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum SafeAction<F> {
+pub(crate) enum SafeAction<F> {
     /// Hold the last applied u.
     Hold,
     /// Apply this fixed u (inside the limits; the rate limit still applies).

@@ -10,25 +10,28 @@
 //! [`Controller`]
 //!
 //! 1. drives the plant with a persistently exciting input for a short window
-//!    ([`excitation`]) and identifies β̂ from the Hankel data of y and u
-//!    ([`identification`], Proposition 1 of the paper);
+//!    ([`Excitation`]) and identifies β̂ from the Hankel data of y and u
+//!    (Proposition 1 of the paper), with a data-quality [`Certificate`];
 //! 2. at every sample reconstructs ξ̂ and α̂ from the last `m` outputs and
 //!    `m − 1` inputs with the backward-observability estimator
-//!    ([`reconstruction`], ERRATA item 4);
-//! 3. applies u = β̂⁻¹(−α̂ + K(ξ̂ − ξ_ref) + y_ref^(ρ)) ([`law`]).
+//!    (ERRATA item 4);
+//! 3. applies u = β̂⁻¹(−α̂ + K(ξ̂ − ξ_ref) + y_ref^(ρ)) ([`Gains`],
+//!    [`Reference`]).
 //!
-//! Every matrix that depends only on `T`, `ρ` and `m` is computed once, at
-//! construction ([`model`]). The per-sample entry points
+//! Every user-facing parameter is a field of the plain-data [`Settings`];
+//! [`Config::new`] validates them once and computes every matrix that
+//! depends only on `T`, `ρ` and `m` ([`Model`]). The per-sample entry points
 //! ([`Controller::step`], or the split [`Controller::output`] /
 //! [`Controller::update`]) run in bounded time, allocate nothing and never
 //! panic; every validation happens in [`Controller::new`].
 //!
 //! ```
-//! use ddfl_core::{Config, Controller, Phase};
+//! use ddfl_core::{PaperController, Phase, Settings};
 //!
-//! // The paper's configuration: ρ = 2 (N = ρ + 1 = 3), m = 3, l = 8.
-//! let config = Config::<f64, 2>::new(0.02, [-20.0, -10.0]);
-//! let mut ctl = Controller::<f64, 2, 3, 3, 8>::new(config).unwrap();
+//! // The paper's configuration: ρ = 2, m = 3, l = 8.
+//! let mut settings = Settings::new(0.02, &[-20.0, -10.0]);
+//! settings.l = Some(8);
+//! let mut ctl = PaperController::<f64>::new(&settings).unwrap();
 //!
 //! // A discrete double integrator with β = 2, α = 0.5, as a stand-in plant.
 //! let (mut x1, mut x2) = (0.3_f64, 0.0_f64);
@@ -44,25 +47,43 @@
 //! assert!((ctl.beta_hat().unwrap() - 2.0).abs() < 1e-9);
 //! assert!(x1.abs() < 1e-3 && u.is_finite());
 //! ```
+//!
+//! With the `serde` feature (off by default; `no_std`), [`Settings`] and
+//! [`Excitation`] read and write the scenario files' `[controller]` table.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 
-pub mod controller;
-pub mod error;
-pub mod excitation;
-pub mod identification;
-pub mod law;
-pub mod model;
-pub mod real;
-pub mod reconstruction;
-pub mod shared;
+mod alias;
+mod config;
+mod controller;
+mod error;
+mod excitation;
+mod identification;
+mod law;
+mod model;
+mod real;
+mod reconstruction;
+mod settings;
+mod shapes;
+mod shared;
 
-pub use controller::*;
-pub use error::*;
-pub use excitation::*;
-pub use identification::*;
-pub use law::*;
-pub use model::*;
-pub use real::*;
-pub use reconstruction::*;
-pub use shared::*;
+pub use alias::{
+    ControllerR1M2, ControllerR1M4, ControllerR2M16, ControllerR2M3, ControllerR2M6,
+    ControllerR3M4, ControllerR3M8, ControllerR4M10, ControllerR4M5, PaperController,
+};
+pub use config::{Config, MAX_COLUMNS};
+pub use controller::{Controller, Diagnostics, Estimate, Output, Phase, State};
+pub use error::{ConfigError, Refusal, SampleFault};
+pub use excitation::Excitation;
+pub use identification::Certificate;
+pub use law::{Gains, Reference};
+pub use model::{chain_a_bar, chain_b_bar, Model};
+pub use real::Real;
+pub use settings::{GainList, ReferenceList, Settings, Sign, MAX_RHO};
+pub use shapes::{shape_supported, ShapeTable, SHAPES};
+pub use shared::Shared;
+
+pub(crate) use excitation::ExcitationSource;
+pub(crate) use identification::{Acceptance, Identification};
+pub(crate) use law::{Limits, SafeAction};
+pub(crate) use reconstruction::{Reconstruction, Window};

@@ -26,6 +26,28 @@ pub(crate) fn factorial(i: usize) -> f64 {
     (1..=i).fold(1.0, |acc, k| acc * k as f64)
 }
 
+/// Entry (i, j) of Ā = exp(N·T) of the extended chain of integrators
+/// (ERRATA item 3): T^{j−i}/(j−i)! on and above the diagonal, 0 below. The
+/// one formula behind [`Model::a_bar`], the ADRC baseline's observer and the
+/// naive reference implementation.
+pub fn chain_a_bar(t: f64, i: usize, j: usize) -> f64 {
+    if j >= i {
+        libm::pow(t, (j - i) as f64) / factorial(j - i)
+    } else {
+        0.0
+    }
+}
+
+/// Entry i of B̄ = [T^ρ/ρ!, T^{ρ−1}/(ρ−1)!, …, T, 0]ᵀ for relative degree
+/// `rho` (ERRATA item 2; ρ + 1 entries, the last 0).
+pub fn chain_b_bar(t: f64, rho: usize, i: usize) -> f64 {
+    if i < rho {
+        libm::pow(t, (rho - i) as f64) / factorial(rho - i)
+    } else {
+        0.0
+    }
+}
+
 /// μ(s) = (1 − s)^ρ − (−s)^ρ, so that C·Ā^{−s}·B̄ = (T^ρ/ρ!)·μ(s).
 fn mu(rho: usize, s: usize) -> f64 {
     let s = s as f64;
@@ -122,7 +144,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Model<F, RHO, N,
     /// Builds the model for sample period `t` (seconds).
     ///
     /// Errors: [`crate::ConfigError::SamplePeriod`] if `t` is not finite and
-    /// positive, or if a matrix entry (∝ T^{−ρ}) is not representable in `F`.
+    /// positive, or if a matrix entry (∝ T^{−ρ}) is not representable in `F`;
+    /// [`crate::ConfigError::Model`] if the pseudo-inverse fails.
     pub fn new(t: F) -> Result<Self, crate::ConfigError> {
         #[allow(clippy::let_unit_value)]
         let () = Self::SHAPE;
@@ -138,7 +161,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Model<F, RHO, N,
                 *e = libm::pow(-(j as f64) / h, i as f64);
             }
         }
-        let vp = pinv_qr(&v).ok_or(crate::ConfigError::SamplePeriod)?;
+        let vp = pinv_qr(&v).ok_or(crate::ConfigError::Model)?;
         let gamma0 = libm::pow(tf, RHO as f64) / factorial(RHO);
         let mut p0 = [F::zero(); N];
         let mut p_next = [[F::zero(); M]; N];
@@ -204,25 +227,13 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Model<F, RHO, N,
     /// Ā = exp(N·T) in `f64` (ERRATA item 3).
     pub fn a_bar(&self) -> SMatrix<f64, N, N> {
         let t = self.t.to_f64();
-        SMatrix::from_fn(|i, j| {
-            if j >= i {
-                libm::pow(t, (j - i) as f64) / factorial(j - i)
-            } else {
-                0.0
-            }
-        })
+        SMatrix::from_fn(|i, j| chain_a_bar(t, i, j))
     }
 
     /// B̄ = [T^ρ/ρ!, …, T, 0]ᵀ in `f64` (ERRATA item 2).
     pub fn b_bar(&self) -> SMatrix<f64, N, 1> {
         let t = self.t.to_f64();
-        SMatrix::from_fn(|i, _| {
-            if i < RHO {
-                libm::pow(t, (RHO - i) as f64) / factorial(RHO - i)
-            } else {
-                0.0
-            }
-        })
+        SMatrix::from_fn(|i, _| chain_b_bar(t, RHO, i))
     }
 
     /// The backward observability matrix O (m × (ρ+1)), rows C·Ā^{−j}, in `f64`.

@@ -17,9 +17,9 @@ use crate::{Model, Real};
 
 /// The last `M` outputs and applied inputs, newest first.
 #[derive(Clone, Copy, Debug)]
-pub struct Window<F, const M: usize> {
+pub(crate) struct Window<F, const M: usize> {
     /// y(k), y(k−1), …, y(k−M+1); a rejected sample repeats the previous
-    /// value and resets [`Window::valid_run`].
+    /// value and resets `valid_run`.
     pub(crate) y: [F; M],
     /// u(k), u(k−1), …: the inputs actually applied (after limits).
     pub(crate) u: [F; M],
@@ -89,7 +89,7 @@ pub(crate) struct Row<F, const M: usize> {
 /// The running estimator: β̂ and everything folded from it, plus the
 /// terms prepared for the next sample.
 #[derive(Clone, Copy, Debug)]
-pub struct Reconstruction<F, const N: usize, const M: usize> {
+pub(crate) struct Reconstruction<F, const N: usize, const M: usize> {
     pub(crate) beta_hat: F,
     /// β̂·(P·M), shifted like [`Model`]'s `pm`.
     pub(crate) g: [[F; M]; N],

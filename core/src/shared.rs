@@ -14,24 +14,23 @@ use critical_section::Mutex;
 ///
 /// Every method takes the critical section for its whole duration, so a
 /// gain or reference change is installed atomically between two samples:
-/// a step sees either the old or the new law, never a mix. The step holds
-/// the critical section for one bounded [`Controller::step`].
-pub struct Shared<F, const RHO: usize, const N: usize, const M: usize, const L: usize> {
-    inner: Mutex<RefCell<Option<Controller<F, RHO, N, M, L>>>>,
+/// a step sees either the old or the new law, never a mix. [`Shared::step`]
+/// takes it twice, once for each half of the step: [`Controller::output`]
+/// (y(k) → u(k), a few dozen operations) and [`Controller::update`] (the
+/// state's update); an interrupt of higher priority can run between the two
+/// and finds a consistent controller with the sample pending.
+pub struct Shared<F, const RHO: usize, const N: usize, const M: usize> {
+    inner: Mutex<RefCell<Option<Controller<F, RHO, N, M>>>>,
     last: Mutex<RefCell<Option<Output<F, RHO>>>>,
 }
 
-impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize> Default
-    for Shared<F, RHO, N, M, L>
-{
+impl<F: Real, const RHO: usize, const N: usize, const M: usize> Default for Shared<F, RHO, N, M> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
-    Shared<F, RHO, N, M, L>
-{
+impl<F: Real, const RHO: usize, const N: usize, const M: usize> Shared<F, RHO, N, M> {
     /// An empty slot (usable in a `static`).
     pub const fn new() -> Self {
         Self {
@@ -41,7 +40,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     }
 
     /// Installs `controller` (replacing any previous one).
-    pub fn install(&self, controller: Controller<F, RHO, N, M, L>) {
+    pub fn install(&self, controller: Controller<F, RHO, N, M>) {
         critical_section::with(|cs| {
             self.inner.borrow(cs).replace(Some(controller));
             self.last.borrow(cs).replace(None);
@@ -53,9 +52,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     /// installed. Never panics (the `RefCell` is only borrowed inside a
     /// critical section, which cannot be re-entered).
     pub fn step(&self, y: F) -> Option<Output<F, RHO>> {
+        self.with(|c| c.output(y))?;
         critical_section::with(|cs| {
             let mut slot = self.inner.borrow(cs).try_borrow_mut().ok()?;
-            let out = slot.as_mut()?.step(y);
+            let out = slot.as_mut()?.update();
             if let Ok(mut last) = self.last.borrow(cs).try_borrow_mut() {
                 *last = Some(out);
             }
@@ -69,7 +69,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     }
 
     /// Runs `f` on the controller inside one critical section.
-    pub fn with<R>(&self, f: impl FnOnce(&mut Controller<F, RHO, N, M, L>) -> R) -> Option<R> {
+    pub fn with<R>(&self, f: impl FnOnce(&mut Controller<F, RHO, N, M>) -> R) -> Option<R> {
         critical_section::with(|cs| {
             let mut slot = self.inner.borrow(cs).try_borrow_mut().ok()?;
             slot.as_mut().map(f)

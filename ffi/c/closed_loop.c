@@ -18,13 +18,15 @@ static int failures = 0;
     } while (0)
 
 static void layout(void) {
-    const size_t c[12] = {
+    const size_t c[16] = {
         sizeof(ddfl_config_f32), offsetof(ddfl_config_f32, seed), offsetof(ddfl_config_f32, max_excitation_samples),
+        offsetof(ddfl_config_f32, l), offsetof(ddfl_config_f32, rank_tolerance),
         sizeof(ddfl_config_f64), offsetof(ddfl_config_f64, seed), offsetof(ddfl_config_f64, max_excitation_samples),
+        offsetof(ddfl_config_f64, l), offsetof(ddfl_config_f64, rank_tolerance),
         sizeof(ddfl_status_f32), offsetof(ddfl_status_f32, beta_hat), offsetof(ddfl_status_f32, anomaly_latched),
         sizeof(ddfl_status_f64), offsetof(ddfl_status_f64, beta_hat), offsetof(ddfl_status_f64, anomaly_latched),
     };
-    for (uint32_t i = 0; i < 12; i++)
+    for (uint32_t i = 0; i < 16; i++)
         CHECK(c[i] == ddfl_abi_layout(i), "layout entry %u: C %zu, Rust %zu", i, c[i], ddfl_abi_layout(i));
     CHECK(ddfl_f32_r1_size() <= sizeof(ddfl_f32_r1), "f32_r1 storage");
     CHECK(ddfl_f32_r2_size() <= sizeof(ddfl_f32_r2), "f32_r2 storage");
@@ -65,6 +67,12 @@ static void errors(void) {
     bad.u_min = -2.0f;
     bad.u_max = 2.0f; /* the default excitation spans +-4 */
     CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_EXCITATION, "excitation outside limits");
+    bad = cfg;
+    bad.l = 5; /* below 2 rho + 2 = 6 */
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_COLUMNS, "l = 5");
+    bad = cfg;
+    bad.l = 70000;
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_FIELD, "l = 70000");
 }
 
 /* x1' = x2, x2' = -sin(x1) + 0.5 + 2 u, integrated by 50 Euler substeps. */
@@ -108,6 +116,7 @@ static void closed_loop_f32_r2(void) {
     ddfl_f32_config_default(&cfg, 0.02f);
     cfg.gains[0] = -20.0f;
     cfg.gains[1] = -10.0f;
+    cfg.l = 8; /* the paper's window */
     cfg.u_min = -20.0f;
     cfg.u_max = 20.0f;
     static ddfl_f32_r2 c;

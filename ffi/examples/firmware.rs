@@ -10,14 +10,14 @@
 use core::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 #[cfg(target_arch = "arm")]
 use cortex_m as _; // provides the single-core critical-section implementation
-use ddfl_core::{Config, Controller, Gains, Limits, Phase, SafeAction, Shared};
+use ddfl_core::{Gains, PaperController, Phase, Settings, Shared};
 use ddfl_ffi as _; // the panic handler
 
-/// ρ = 2, m = 3, l = 8 in f32 (the M4F's FPU).
-type Ddfl = Controller<f32, 2, 3, 3, 8>;
+/// The paper's shape, ρ = 2, m = 3, in f32 (the M4F's FPU).
+type Ddfl = PaperController<f32>;
 
 /// The controller, shared between the interrupt and the main loop.
-static CONTROLLER: Shared<f32, 2, 3, 3, 8> = Shared::new();
+static CONTROLLER: Shared<f32, 2, 3, 3> = Shared::new();
 
 /// Stand-ins for the ADC data register and the DAC/PWM compare register
 /// (on a board: the HAL's peripheral accesses).
@@ -55,17 +55,15 @@ pub extern "C" fn TIM2() {
 pub extern "C" fn firmware_main() -> ! {
     // T = 20 ms: in f32 the identification needs T^ρ well above the
     // resolution of y (see the README's f32/f64 table).
-    let mut cfg = Config::<f32, 2>::new(0.02, [-20.0, -10.0]);
-    cfg.limits = Limits {
-        u_min: -12.0,
-        u_max: 12.0,
-        rate: Some(500.0),
-        u_initial: 0.0,
-    };
+    let mut cfg = Settings::new(0.02, &[-20.0, -10.0]);
+    cfg.l = Some(8);
+    cfg.u_min = -12.0;
+    cfg.u_max = 12.0;
+    cfg.rate_limit = Some(500.0);
     cfg.y_min = -1.6;
     cfg.y_max = 1.6;
-    cfg.safe = SafeAction::Fixed(0.0);
-    let ctl = match Ddfl::new(cfg) {
+    cfg.safe_u = Some(0.0);
+    let ctl = match Ddfl::new(&cfg) {
         Ok(c) => c,
         Err(_) => loop {
             wait_for_interrupt();

@@ -8,10 +8,16 @@
  * negative error code; the per-sample calls are bounded in time and never
  * fail once the storage is initialized.
  *
- * Variants: f32/f64 x rho = 1, 2, 3, with m = rho + 1 and l = 2 rho + 2
- * (rho = 2: the paper's l = 8). Kept in sync with src/abi.rs by
- * compile-time asserts (storage sizes) and by tests/c_abi.rs in the main
- * workspace (struct layouts, through ddfl_abi_layout).
+ * Variants: f32/f64 x rho = 1, 2, 3, with m = rho + 1; the number of
+ * identification columns l is a configuration field (0: the default
+ * 2 (2 rho + 2); the paper uses l = 8 at rho = 2). The configuration is the
+ * C view of ddfl-core's Settings, field by field, with the same defaults.
+ * Kept in sync with src/abi.rs by compile-time asserts (storage sizes) and
+ * by tests/c_abi.rs in the main workspace (struct layouts, through
+ * ddfl_abi_layout).
+ *
+ * Linking: `gcc main.c libddfl_ffi.a -lm` (no further flags needed;
+ * -Wl,--gc-sections drops the unused variants).
  */
 #ifndef DDFL_H
 #define DDFL_H
@@ -39,6 +45,8 @@ extern "C" {
 #define DDFL_E_SAFE_OUTPUT (-17)    /* safe_u not finite or outside the limits */
 #define DDFL_E_BETA_MIN (-18)       /* beta_min not finite or <= 0 */
 #define DDFL_E_ACCEPTANCE (-19)     /* max_error_bound, timeout ... invalid */
+#define DDFL_E_COLUMNS (-20)        /* l outside 2 rho + 2 ..= 60000 */
+#define DDFL_E_MODEL (-21)          /* the estimator could not be formed */
 
 /* Phases (ddfl_status_*.phase). */
 #define DDFL_PHASE_EXCITING 0
@@ -66,7 +74,10 @@ extern "C" {
     F beta_min;           /* refuse |beta_hat| < beta_min */                   \
     int32_t beta_sign;    /* -1, 0 (unknown), +1 */                            \
     F max_error_bound;    /* refuse when the certificate's bound exceeds it */ \
-    uint32_t max_excitation_samples;
+    uint32_t max_excitation_samples; /* excitation timeout, >= l + rho + 2 */  \
+    uint32_t l;           /* identification columns; 0: 2 (2 rho + 2) */      \
+    F y_resolution;       /* resolution of y for the certificate; 0: none */   \
+    F rank_tolerance;     /* certificate rank tolerance; <= 0: default */
 
 typedef struct ddfl_config_f32 { DDFL_CONFIG_FIELDS(float) } ddfl_config_f32;
 typedef struct ddfl_config_f64 { DDFL_CONFIG_FIELDS(double) } ddfl_config_f64;
@@ -124,8 +135,9 @@ DDFL_VARIANT(ddfl_f64_r2, double, ddfl_config_f64, ddfl_status_f64, DDFL_F64_R2_
 DDFL_VARIANT(ddfl_f64_r3, double, ddfl_config_f64, ddfl_status_f64, DDFL_F64_R3_SIZE)
 
 /* Layout self-check: sizes and offsets of the structs above as Rust lays
- * them out (index order: config_f32 size, .seed, .max_excitation_samples;
- * config_f64 ...; status_f32 size, .beta_hat, .anomaly_latched; status_f64 ...). */
+ * them out (index order: config_f32 size, .seed, .max_excitation_samples,
+ * .l, .rank_tolerance; config_f64 ...; status_f32 size, .beta_hat,
+ * .anomaly_latched; status_f64 ...). */
 size_t ddfl_abi_layout(uint32_t index);
 
 #ifdef __cplusplus

@@ -2,8 +2,8 @@
 
 use core::mem::{align_of, size_of};
 use ddfl_core::{
-    Config, ConfigError, Controller, Excitation, Gains, Limits, Output, Phase, Real, Reference,
-    Refusal, SafeAction, SampleFault, Sign,
+    shape_supported, ConfigError, Controller, Excitation, Gains, Output, Phase, Real, Reference,
+    Refusal, SampleFault, Settings, Sign,
 };
 
 /// Success.
@@ -18,7 +18,7 @@ pub const DDFL_E_UNINIT: i32 = -3;
 /// beta_sign) has an unknown value.
 pub const DDFL_E_FIELD: i32 = -4;
 
-/// The error code of a configuration error (−10 … −19).
+/// The error code of a configuration error (−10 … −21).
 pub fn config_error_code(e: ConfigError) -> i32 {
     -10 - match e {
         ConfigError::SamplePeriod => 0,
@@ -31,11 +31,15 @@ pub fn config_error_code(e: ConfigError) -> i32 {
         ConfigError::SafeOutput => 7,
         ConfigError::BetaMin => 8,
         ConfigError::Acceptance => 9,
+        ConfigError::Columns => 10,
+        ConfigError::Model => 11,
     }
 }
 
-/// `ddfl_config_f32` / `ddfl_config_f64`: everything a controller is built
-/// from. Fill it with `ddfl_*_config_default`, then set the fields.
+/// `ddfl_config_f32` / `ddfl_config_f64`: the C view of
+/// [`ddfl_core::Settings`], field by field ([`to_settings`] and
+/// [`from_settings`] are the one mapping; the defaults are the core's). Fill
+/// it with `ddfl_*_config_default`, then set the fields.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DdflConfig<F> {
@@ -81,6 +85,12 @@ pub struct DdflConfig<F> {
     pub max_error_bound: F,
     /// Excitation timeout in samples.
     pub max_excitation_samples: u32,
+    /// Identification columns l (0: the core's default 2·(2ρ+2)).
+    pub l: u32,
+    /// Resolution of y for the certificate (0: the scalar's rounding only).
+    pub y_resolution: F,
+    /// Rank tolerance of the certificate (≤ 0: the core's default).
+    pub rank_tolerance: F,
 }
 
 /// `ddfl_status_f32` / `ddfl_status_f64`: the latest sample's result.
@@ -121,73 +131,104 @@ const MAGIC: u32 = 0xDDF1_C0DE;
 
 /// What lives in the caller's storage.
 #[repr(C)]
-pub struct Slot<F, const RHO: usize, const N: usize, const M: usize, const L: usize> {
+pub struct Slot<F, const RHO: usize, const N: usize, const M: usize> {
     magic: u32,
     last: Option<Output<F, RHO>>,
-    ctl: Controller<F, RHO, N, M, L>,
+    ctl: Controller<F, RHO, N, M>,
 }
 
-fn f<F: Real>(x: f64) -> F {
-    F::from_f64(x)
-}
-
-/// The defaults of `Config::new` in C form (gains and reference zero).
-pub fn default_config<F: Real>(t: F) -> DdflConfig<F> {
-    let c = Config::<F, 1>::new(t, [F::zero()]);
-    DdflConfig {
-        sample_period: t,
-        gains: [F::zero(); 3],
-        reference: [F::zero(); 4],
-        u_min: F::neg_infinity(),
-        u_max: F::infinity(),
-        rate_limit: F::zero(),
-        u_initial: F::zero(),
-        y_min: F::neg_infinity(),
-        y_max: F::infinity(),
-        safe_u: F::zero(),
-        safe_mode: 0,
-        excitation_kind: 0,
-        excitation_mean: F::zero(),
-        excitation_amplitude: F::one(),
-        excitation_bound: f(4.0),
-        prbs_hold: 1,
-        seed: 1,
-        beta_min: c.acceptance.beta_min,
-        beta_sign: 0,
-        max_error_bound: c.acceptance.max_error_bound,
-        max_excitation_samples: c.acceptance.max_excitation_samples,
+/// A C value that means "not set" when it is `<= 0` (NaN is passed on, so
+/// that the core's validation refuses it).
+fn positive_or_none<F: Real>(x: F) -> Option<F> {
+    if x.is_nan() || x > F::zero() {
+        Some(x)
+    } else {
+        None
     }
 }
 
-/// Converts and validates a C configuration.
-pub fn to_config<F: Real, const RHO: usize>(c: &DdflConfig<F>) -> Result<Config<F, RHO>, i32> {
-    let mut k = [F::zero(); RHO];
-    k.copy_from_slice(&c.gains[..RHO]);
-    let mut cfg = Config::<F, RHO>::new(c.sample_period, k);
-    let mut xi = [F::zero(); RHO];
-    xi.copy_from_slice(&c.reference[..RHO]);
-    cfg.reference = Reference {
-        xi,
-        feedforward: c.reference[RHO],
+/// The C form of `s` (unset options as the C config's "none" values).
+pub fn from_settings<F: Real>(s: &Settings<F>) -> DdflConfig<F> {
+    let mut gains = [F::zero(); 3];
+    for (g, k) in gains.iter_mut().zip(s.gains.iter()) {
+        *g = *k;
+    }
+    let mut reference = [F::zero(); 4];
+    for (r, v) in reference.iter_mut().zip(s.reference.iter()) {
+        *r = *v;
+    }
+    let (kind, mean, amplitude, bound, hold) = match s.excitation {
+        Excitation::Gaussian {
+            mean,
+            std_dev,
+            bound,
+        } => (0, mean, std_dev, bound, 1),
+        Excitation::Prbs {
+            mean,
+            amplitude,
+            hold,
+        } => (1, mean, amplitude, F::zero(), u32::from(hold)),
     };
-    cfg.limits = Limits {
-        u_min: c.u_min,
-        u_max: c.u_max,
-        rate: if c.rate_limit.is_nan() || c.rate_limit > F::zero() {
-            Some(c.rate_limit)
-        } else {
-            None
+    DdflConfig {
+        sample_period: s.sample_period,
+        gains,
+        reference,
+        u_min: s.u_min,
+        u_max: s.u_max,
+        rate_limit: s.rate_limit.unwrap_or(F::zero()),
+        u_initial: s.u_initial.unwrap_or(F::zero()),
+        y_min: s.y_min,
+        y_max: s.y_max,
+        safe_u: s.safe_u.unwrap_or(F::zero()),
+        safe_mode: i32::from(s.safe_u.is_some()),
+        excitation_kind: kind,
+        excitation_mean: mean,
+        excitation_amplitude: amplitude,
+        excitation_bound: bound,
+        prbs_hold: hold,
+        seed: s.seed,
+        beta_min: s.beta_min,
+        beta_sign: match s.beta_sign {
+            None => 0,
+            Some(Sign::Positive) => 1,
+            Some(Sign::Negative) => -1,
         },
-        u_initial: c.u_initial,
+        max_error_bound: s.max_error_bound,
+        max_excitation_samples: s.max_excitation_samples,
+        l: s.l.map_or(0, u32::from),
+        y_resolution: s.y_resolution,
+        rank_tolerance: s.rank_tolerance.unwrap_or(F::zero()),
+    }
+}
+
+/// The core's defaults (`Settings::new`) in C form, gains and reference zero.
+pub fn default_config<F: Real>(t: F) -> DdflConfig<F> {
+    from_settings(&Settings::new(t, &[]))
+}
+
+/// The settings of a C configuration for relative degree `RHO` (the first
+/// ρ gains and ρ + 1 reference values). Errors: [`DDFL_E_FIELD`] for an
+/// enumeration out of range or an l or PRBS hold too large; everything
+/// else is validated by the core.
+pub fn to_settings<F: Real, const RHO: usize>(c: &DdflConfig<F>) -> Result<Settings<F>, i32> {
+    let mut s = Settings::new(c.sample_period, &c.gains[..RHO]);
+    s.reference = c.reference[..=RHO].iter().copied().collect();
+    s.l = match c.l {
+        0 => None,
+        l => Some(u16::try_from(l).map_err(|_| DDFL_E_FIELD)?),
     };
-    cfg.y_min = c.y_min;
-    cfg.y_max = c.y_max;
-    cfg.safe = match c.safe_mode {
-        0 => SafeAction::Hold,
-        1 => SafeAction::Fixed(c.safe_u),
+    s.u_min = c.u_min;
+    s.u_max = c.u_max;
+    s.rate_limit = positive_or_none(c.rate_limit);
+    s.u_initial = Some(c.u_initial);
+    s.y_min = c.y_min;
+    s.y_max = c.y_max;
+    s.safe_u = match c.safe_mode {
+        0 => None,
+        1 => Some(c.safe_u),
         _ => return Err(DDFL_E_FIELD),
     };
-    cfg.excitation = match c.excitation_kind {
+    s.excitation = match c.excitation_kind {
         0 => Excitation::Gaussian {
             mean: c.excitation_mean,
             std_dev: c.excitation_amplitude,
@@ -200,21 +241,23 @@ pub fn to_config<F: Real, const RHO: usize>(c: &DdflConfig<F>) -> Result<Config<
         },
         _ => return Err(DDFL_E_FIELD),
     };
-    cfg.seed = c.seed;
-    cfg.acceptance.beta_min = c.beta_min;
-    cfg.acceptance.beta_sign = match c.beta_sign {
+    s.seed = c.seed;
+    s.beta_sign = match c.beta_sign {
         0 => None,
         1 => Some(Sign::Positive),
         -1 => Some(Sign::Negative),
         _ => return Err(DDFL_E_FIELD),
     };
-    cfg.acceptance.max_error_bound = c.max_error_bound;
-    cfg.acceptance.max_excitation_samples = c.max_excitation_samples;
-    Ok(cfg)
+    s.beta_min = c.beta_min;
+    s.y_resolution = c.y_resolution;
+    s.max_error_bound = c.max_error_bound;
+    s.rank_tolerance = positive_or_none(c.rank_tolerance);
+    s.max_excitation_samples = c.max_excitation_samples;
+    Ok(s)
 }
 
-fn status<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
-    s: &Slot<F, RHO, N, M, L>,
+fn status<F: Real, const RHO: usize, const N: usize, const M: usize>(
+    s: &Slot<F, RHO, N, M>,
 ) -> DdflStatus<F> {
     let c = &s.ctl;
     let d = c.diagnostics();
@@ -271,13 +314,13 @@ fn status<F: Real, const RHO: usize, const N: usize, const M: usize, const L: us
 /// # Safety
 /// `p` is NULL or points to at least `size_of::<Slot>()` bytes owned by the
 /// caller for the duration of the borrow, not accessed concurrently.
-unsafe fn slot<'a, F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+unsafe fn slot<'a, F: Real, const RHO: usize, const N: usize, const M: usize>(
     p: *mut u8,
-) -> Result<&'a mut Slot<F, RHO, N, M, L>, i32> {
+) -> Result<&'a mut Slot<F, RHO, N, M>, i32> {
     if p.is_null() {
         return Err(DDFL_E_NULL);
     }
-    if !(p as usize).is_multiple_of(align_of::<Slot<F, RHO, N, M, L>>()) {
+    if !(p as usize).is_multiple_of(align_of::<Slot<F, RHO, N, M>>()) {
         return Err(DDFL_E_ALIGN);
     }
     // Note(unsafe): `p` is non-null, aligned and (caller contract) points to
@@ -289,19 +332,19 @@ unsafe fn slot<'a, F: Real, const RHO: usize, const N: usize, const M: usize, co
     // Note(unsafe): the magic word is only written by `init` together with a
     // valid `Slot`, so the storage holds one; the caller guarantees exclusive
     // access for the call.
-    Ok(unsafe { &mut *(p as *mut Slot<F, RHO, N, M, L>) })
+    Ok(unsafe { &mut *(p as *mut Slot<F, RHO, N, M>) })
 }
 
 /// Runs `op` on the initialized slot behind `p`; the error code otherwise.
 ///
 /// # Safety
 /// As [`slot`].
-unsafe fn with_slot<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+unsafe fn with_slot<F: Real, const RHO: usize, const N: usize, const M: usize>(
     p: *mut u8,
-    op: impl FnOnce(&mut Slot<F, RHO, N, M, L>) -> i32,
+    op: impl FnOnce(&mut Slot<F, RHO, N, M>) -> i32,
 ) -> i32 {
     // Note(unsafe): forwarded caller contract.
-    match unsafe { slot::<F, RHO, N, M, L>(p) } {
+    match unsafe { slot::<F, RHO, N, M>(p) } {
         Ok(s) => op(s),
         Err(e) => e,
     }
@@ -312,17 +355,17 @@ unsafe fn with_slot<F: Real, const RHO: usize, const N: usize, const M: usize, c
 ///
 /// # Safety
 /// As [`slot`]; `u` is NULL or writable.
-unsafe fn sample<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+unsafe fn sample<F: Real, const RHO: usize, const N: usize, const M: usize>(
     p: *mut u8,
     u: *mut F,
-    sample: impl FnOnce(&mut Controller<F, RHO, N, M, L>) -> Output<F, RHO>,
+    sample: impl FnOnce(&mut Controller<F, RHO, N, M>) -> Output<F, RHO>,
 ) -> i32 {
     if u.is_null() {
         return DDFL_E_NULL;
     }
     // Note(unsafe): forwarded caller contract.
     unsafe {
-        with_slot::<F, RHO, N, M, L>(p, |s| {
+        with_slot::<F, RHO, N, M>(p, |s| {
             let o = sample(&mut s.ctl);
             s.last = Some(o);
             // Note(unsafe): `u` is non-null and writable (contract).
@@ -334,23 +377,23 @@ unsafe fn sample<F: Real, const RHO: usize, const N: usize, const M: usize, cons
 
 /// # Safety
 /// As [`slot`]; `cfg` is NULL or points to a valid `DdflConfig<F>`.
-unsafe fn init<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
+unsafe fn init<F: Real, const RHO: usize, const N: usize, const M: usize>(
     p: *mut u8,
     cfg: *const DdflConfig<F>,
 ) -> i32 {
     if p.is_null() || cfg.is_null() {
         return DDFL_E_NULL;
     }
-    if !(p as usize).is_multiple_of(align_of::<Slot<F, RHO, N, M, L>>()) {
+    if !(p as usize).is_multiple_of(align_of::<Slot<F, RHO, N, M>>()) {
         return DDFL_E_ALIGN;
     }
     // Note(unsafe): non-null, and the caller passes a valid config struct.
     let c = unsafe { &*cfg };
-    let config = match to_config::<F, RHO>(c) {
-        Ok(c) => c,
+    let settings = match to_settings::<F, RHO>(c) {
+        Ok(s) => s,
         Err(e) => return e,
     };
-    match Controller::<F, RHO, N, M, L>::new(config) {
+    match Controller::<F, RHO, N, M>::new(&settings) {
         Ok(ctl) => {
             let s = Slot {
                 magic: MAGIC,
@@ -360,7 +403,7 @@ unsafe fn init<F: Real, const RHO: usize, const N: usize, const M: usize, const 
             // Note(unsafe): `p` is aligned and points to storage of at least
             // size_of::<Slot>() bytes (the header's size constant, checked at
             // compile time below); `write` does not read the old contents.
-            unsafe { core::ptr::write(p as *mut Slot<F, RHO, N, M, L>, s) };
+            unsafe { core::ptr::write(p as *mut Slot<F, RHO, N, M>, s) };
             DDFL_OK
         }
         Err(e) => config_error_code(e),
@@ -368,21 +411,25 @@ unsafe fn init<F: Real, const RHO: usize, const N: usize, const M: usize, const 
 }
 
 macro_rules! variant {
-    ($f:ty, $rho:literal, $n:literal, $m:literal, $l:literal, $size:ident = $sz:literal,
+    ($f:ty, $rho:literal, $n:literal, $m:literal, $size:ident = $sz:literal,
      $size_fn:ident, $init:ident, $step:ident, $missed:ident, $status:ident, $reset:ident,
      $gains:ident, $reference:ident, $restart:ident) => {
         /// Storage size in bytes (the header's constant; 8-byte alignment).
         pub const $size: usize = $sz;
         const _: () = assert!(
-            size_of::<Slot<$f, $rho, $n, $m, $l>>() <= $size
-                && align_of::<Slot<$f, $rho, $n, $m, $l>>() <= 8,
+            shape_supported($rho, $m),
+            "a C variant outside the shape table"
+        );
+        const _: () = assert!(
+            size_of::<Slot<$f, $rho, $n, $m>>() <= $size
+                && align_of::<Slot<$f, $rho, $n, $m>>() <= 8,
             "the header's storage size is too small"
         );
 
         /// Storage size in bytes actually used (≤ the header's constant).
         #[no_mangle]
         pub extern "C" fn $size_fn() -> usize {
-            size_of::<Slot<$f, $rho, $n, $m, $l>>()
+            size_of::<Slot<$f, $rho, $n, $m>>()
         }
 
         /// Builds a controller in `storage` from `cfg`.
@@ -393,7 +440,7 @@ macro_rules! variant {
         #[no_mangle]
         pub unsafe extern "C" fn $init(storage: *mut u8, cfg: *const DdflConfig<$f>) -> i32 {
             // Note(unsafe): forwarded caller contract.
-            unsafe { init::<$f, $rho, $n, $m, $l>(storage, cfg) }
+            unsafe { init::<$f, $rho, $n, $m>(storage, cfg) }
         }
 
         /// One sample: y(k) in, u(k) out (written to `*u`).
@@ -403,7 +450,7 @@ macro_rules! variant {
         #[no_mangle]
         pub unsafe extern "C" fn $step(storage: *mut u8, y: $f, u: *mut $f) -> i32 {
             // Note(unsafe): forwarded caller contract.
-            unsafe { sample::<$f, $rho, $n, $m, $l>(storage, u, |c| c.step(y)) }
+            unsafe { sample::<$f, $rho, $n, $m>(storage, u, |c| c.step(y)) }
         }
 
         /// One sample the caller knows is missing.
@@ -413,7 +460,7 @@ macro_rules! variant {
         #[no_mangle]
         pub unsafe extern "C" fn $missed(storage: *mut u8, u: *mut $f) -> i32 {
             // Note(unsafe): forwarded caller contract.
-            unsafe { sample::<$f, $rho, $n, $m, $l>(storage, u, |c| c.step_missed()) }
+            unsafe { sample::<$f, $rho, $n, $m>(storage, u, |c| c.step_missed()) }
         }
 
         /// The status of the latest sample.
@@ -427,7 +474,7 @@ macro_rules! variant {
             }
             // Note(unsafe): forwarded caller contract.
             unsafe {
-                with_slot::<$f, $rho, $n, $m, $l>(storage, |s| {
+                with_slot::<$f, $rho, $n, $m>(storage, |s| {
                     // Note(unsafe): `out` is non-null and writable (contract).
                     *out = status(s);
                     DDFL_OK
@@ -443,7 +490,7 @@ macro_rules! variant {
         pub unsafe extern "C" fn $reset(storage: *mut u8) -> i32 {
             // Note(unsafe): forwarded caller contract.
             unsafe {
-                with_slot::<$f, $rho, $n, $m, $l>(storage, |s| {
+                with_slot::<$f, $rho, $n, $m>(storage, |s| {
                     s.ctl.reset();
                     s.last = None;
                     DDFL_OK
@@ -464,7 +511,7 @@ macro_rules! variant {
             let k: [$f; $rho] = unsafe { core::ptr::read_unaligned(gains as *const [$f; $rho]) };
             // Note(unsafe): forwarded caller contract.
             unsafe {
-                with_slot::<$f, $rho, $n, $m, $l>(storage, |s| {
+                with_slot::<$f, $rho, $n, $m>(storage, |s| {
                     s.ctl
                         .set_gains(Gains(k))
                         .map_or_else(config_error_code, |_| DDFL_OK)
@@ -492,7 +539,7 @@ macro_rules! variant {
             };
             // Note(unsafe): forwarded caller contract.
             unsafe {
-                with_slot::<$f, $rho, $n, $m, $l>(storage, |s| {
+                with_slot::<$f, $rho, $n, $m>(storage, |s| {
                     s.ctl
                         .set_reference(reference)
                         .map_or_else(config_error_code, |_| DDFL_OK)
@@ -508,7 +555,7 @@ macro_rules! variant {
         pub unsafe extern "C" fn $restart(storage: *mut u8) -> i32 {
             // Note(unsafe): forwarded caller contract.
             unsafe {
-                with_slot::<$f, $rho, $n, $m, $l>(storage, |s| {
+                with_slot::<$f, $rho, $n, $m>(storage, |s| {
                     s.ctl.restart_excitation();
                     DDFL_OK
                 })
@@ -522,7 +569,6 @@ variant!(
     1,
     2,
     2,
-    4,
     DDFL_F32_R1_SIZE = 392,
     ddfl_f32_r1_size,
     ddfl_f32_r1_init,
@@ -539,7 +585,6 @@ variant!(
     2,
     3,
     3,
-    8,
     DDFL_F32_R2_SIZE = 536,
     ddfl_f32_r2_size,
     ddfl_f32_r2_init,
@@ -556,7 +601,6 @@ variant!(
     3,
     4,
     4,
-    8,
     DDFL_F32_R3_SIZE = 704,
     ddfl_f32_r3_size,
     ddfl_f32_r3_init,
@@ -573,7 +617,6 @@ variant!(
     1,
     2,
     2,
-    4,
     DDFL_F64_R1_SIZE = 720,
     ddfl_f64_r1_size,
     ddfl_f64_r1_init,
@@ -590,7 +633,6 @@ variant!(
     2,
     3,
     3,
-    8,
     DDFL_F64_R2_SIZE = 992,
     ddfl_f64_r2_size,
     ddfl_f64_r2_init,
@@ -607,7 +649,6 @@ variant!(
     3,
     4,
     4,
-    8,
     DDFL_F64_R3_SIZE = 1344,
     ddfl_f64_r3_size,
     ddfl_f64_r3_init,
@@ -650,13 +691,17 @@ pub unsafe extern "C" fn ddfl_f64_config_default(cfg: *mut DdflConfig<f64>, t: f
 
 /// Sizes and field offsets of the C structs, in the order of
 /// `ddfl_abi_layout`'s index (see `include/ddfl.h`).
-pub const LAYOUT: [usize; 12] = [
+pub const LAYOUT: [usize; 16] = [
     size_of::<DdflConfig<f32>>(),
     core::mem::offset_of!(DdflConfig<f32>, seed),
     core::mem::offset_of!(DdflConfig<f32>, max_excitation_samples),
+    core::mem::offset_of!(DdflConfig<f32>, l),
+    core::mem::offset_of!(DdflConfig<f32>, rank_tolerance),
     size_of::<DdflConfig<f64>>(),
     core::mem::offset_of!(DdflConfig<f64>, seed),
     core::mem::offset_of!(DdflConfig<f64>, max_excitation_samples),
+    core::mem::offset_of!(DdflConfig<f64>, l),
+    core::mem::offset_of!(DdflConfig<f64>, rank_tolerance),
     size_of::<DdflStatus<f32>>(),
     core::mem::offset_of!(DdflStatus<f32>, beta_hat),
     core::mem::offset_of!(DdflStatus<f32>, anomaly_latched),

@@ -4,8 +4,8 @@
 //! caller provides the storage of each controller (`ddfl_f32_r2 ctl;` in a
 //! static or on the stack), and every function returns an error code.
 //!
-//! Variants: `f32`/`f64` × ρ ∈ {1, 2, 3}, with m = ρ + 1 and l = 2ρ + 2
-//! (ρ = 2 uses the paper's l = 8).
+//! Variants: `f32`/`f64` × ρ ∈ {1, 2, 3}, with m = ρ + 1 (a subset of the
+//! core's shape table, checked at compile time); l is the config's `l`.
 #![no_std]
 
 mod abi;
@@ -20,3 +20,12 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
         core::hint::spin_loop();
     }
 }
+
+/// The host's precompiled `core` refers to the unwinding personality even
+/// with `panic = "abort"`; nothing unwinds here, so an empty one lets a C
+/// program link the plain way (`gcc main.c libddfl_ffi.a -lm`, no
+/// `--gc-sections`). Not needed on thumbv7em, whose `core` is built for
+/// abort.
+#[cfg(all(not(test), feature = "panic-handler", not(target_arch = "arm")))]
+#[no_mangle]
+pub extern "C" fn rust_eh_personality() {}

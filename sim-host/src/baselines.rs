@@ -11,6 +11,7 @@
 
 use crate::controllers::{PhaseTag, SampledController, StepReport};
 use crate::plant::{Truth, MAX_PART};
+use ddfl_core::{chain_a_bar, chain_b_bar};
 use nalgebra::{DMatrix, DVector};
 use std::time::Instant;
 
@@ -58,21 +59,9 @@ impl Adrc {
     pub fn new(k: Vec<f64>, t: f64, omega_o: f64, ident: Box<dyn SampledController>) -> Self {
         let rho = k.len();
         let n = rho + 1;
-        let fact = |i: usize| (1..=i).map(|x| x as f64).product::<f64>();
-        let a = DMatrix::from_fn(n, n, |i, j| {
-            if j >= i {
-                t.powi((j - i) as i32) / fact(j - i)
-            } else {
-                0.0
-            }
-        });
-        let b = DVector::from_fn(n, |i, _| {
-            if i < rho {
-                t.powi((rho - i) as i32) / fact(rho - i)
-            } else {
-                0.0
-            }
-        });
+        // The core's extended chain model (ρ is known here only at run time).
+        let a = DMatrix::from_fn(n, n, |i, j| chain_a_bar(t, i, j));
+        let b = DVector::from_fn(n, |i, _| chain_b_bar(t, rho, i));
         // Ackermann for the predictor gain L' of (A, C), poles p = exp(−ω_o T);
         // the current-estimator gain is Lc = A⁻¹L'.
         let p = (-omega_o * t).exp();

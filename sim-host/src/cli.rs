@@ -179,17 +179,16 @@ fn run_scenario(file: &Path, out: &Path) -> Result<()> {
     let results = sc.run_all().map_err(|e| anyhow!(e))?;
     let (plant, _) = sc.plant.build();
     let n_eta = plant.dim() - plant.relative_degree();
-    for (i, r) in results.iter().enumerate() {
-        let tag = ["", "_oracle", "_adrc"].get(i).copied().unwrap_or("_other");
+    for r in &results {
         write_trace_csv(
-            &stage.path(&format!("{}{tag}.csv", sc.name)),
+            &stage.path(&format!("{}{}.csv", sc.name, r.role.file_suffix())),
             &r.trace,
             n_eta,
         )?;
     }
     let json = serde_json::json!({
         "scenario": sc,
-        "results": results.iter().map(|r| serde_json::json!({"controller": r.controller, "metrics": r.metrics})).collect::<Vec<_>>(),
+        "results": results.iter().map(|r| serde_json::json!({"role": r.role, "controller": r.controller, "metrics": r.metrics})).collect::<Vec<_>>(),
     });
     std::fs::write(
         stage.path("summary.json"),
@@ -210,11 +209,11 @@ fn run_sweep(file: &Path, over: SweepParam, values: &[f64], seeds: u64, out: &Pa
     for &v in values {
         for seed in 1..=seeds {
             let mut s = base.clone();
-            s.controller.seed = seed;
+            s.controller.settings.seed = seed;
             s.simulation.noise_seed = seed;
             match over {
                 SweepParam::T => {
-                    s.controller.t = v;
+                    s.controller.settings.sample_period = v;
                     s.simulation.substeps = None;
                 }
                 SweepParam::Noise => s.simulation.noise_std = v,

@@ -3,9 +3,7 @@
 //! baselines in [`crate::baselines`].
 
 use crate::plant::{Truth, MAX_PART};
-use ddfl_core::{
-    Config, Controller, Excitation, Limits, Phase, Real, Refusal, SafeAction, SampleFault, Sign,
-};
+use ddfl_core::{ConfigError, Controller, Phase, Real, Refusal, SampleFault, Settings, ShapeTable};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -84,263 +82,185 @@ pub trait SampledController: Send {
 }
 
 /// Scalar type of the core.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Scalar {
     /// Single precision (the Cortex-M4F's FPU).
     F32,
     /// Double precision.
+    #[default]
     F64,
 }
 
-/// The excitation, as configured in scenario files.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
-pub enum ExcitationSpec {
-    /// Seeded Gaussian.
-    Gaussian {
-        /// Offset.
-        #[serde(default)]
-        mean: f64,
-        /// σ.
-        std_dev: f64,
-        /// Clip half-width.
-        bound: f64,
-    },
-    /// PRBS.
-    Prbs {
-        /// Offset.
-        #[serde(default)]
-        mean: f64,
-        /// Amplitude.
-        amplitude: f64,
-        /// Samples per bit.
-        #[serde(default = "one")]
-        hold: u16,
-    },
-}
-
-fn one() -> u16 {
-    1
-}
-
-impl Default for ExcitationSpec {
-    fn default() -> Self {
-        Self::Gaussian {
-            mean: 0.0,
-            std_dev: 1.0,
-            bound: 4.0,
-        }
-    }
-}
-
-/// Everything needed to build a ddfl controller at run time.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A ddfl controller to build at run time: the shape (scalar type, ρ, m:
+/// the const parameters of [`Controller`]) and the core's [`Settings`].
+///
+/// In a scenario file this is the `[controller]` table: the keys `scalar`
+/// (`"f32"` or `"f64"`, default f64), `rho` and `m`, and every field of
+/// [`Settings`] under its own name (`T`, `gains`, `l`, `excitation`, …,
+/// with the core's defaults). A setting added to the core is a key here
+/// with no change to the simulator.
+#[derive(Clone, Debug, PartialEq)]
 pub struct DdflSpec {
     /// Scalar type.
-    #[serde(default = "default_scalar")]
     pub scalar: Scalar,
     /// Relative degree ρ.
     pub rho: usize,
     /// Reconstruction window m.
     pub m: usize,
-    /// Identification columns l.
-    pub l: usize,
-    /// Sample period T (s).
-    #[serde(rename = "T")]
-    pub t: f64,
-    /// Gains K (ρ entries).
-    pub gains: Vec<f64>,
-    /// Excitation.
-    #[serde(default)]
-    pub excitation: ExcitationSpec,
-    /// Excitation seed.
-    #[serde(default = "default_seed")]
-    pub seed: u64,
-    /// Actuator limits.
-    #[serde(default = "neg_inf")]
-    pub u_min: f64,
-    /// Actuator limits.
-    #[serde(default = "pos_inf")]
-    pub u_max: f64,
-    /// Rate limit (units/s).
-    #[serde(default)]
-    pub rate_limit: Option<f64>,
-    /// Plausibility bounds on y.
-    #[serde(default = "neg_inf")]
-    pub y_min: f64,
-    /// Plausibility bounds on y.
-    #[serde(default = "pos_inf")]
-    pub y_max: f64,
-    /// Fixed safe output (default: hold the last u).
-    #[serde(default)]
-    pub safe_u: Option<f64>,
-    /// Declared sign of β: +1 or −1.
-    #[serde(default)]
-    pub beta_sign: Option<i8>,
-    /// Minimum |β̂|.
-    #[serde(default)]
-    pub beta_min: Option<f64>,
-    /// Resolution of y for the certificate.
-    #[serde(default)]
-    pub y_resolution: Option<f64>,
+    /// Everything else: the core's settings (in f64; rounded once to the
+    /// scalar type when the controller is built).
+    pub settings: Settings<f64>,
 }
 
-fn default_scalar() -> Scalar {
-    Scalar::F64
+/// The shape keys of the `[controller]` table.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShapeKeys {
+    #[serde(default)]
+    scalar: Scalar,
+    rho: usize,
+    m: usize,
 }
-fn default_seed() -> u64 {
-    1
+
+impl<'de> serde::Deserialize<'de> for DdflSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let mut table = toml::Table::deserialize(d)?;
+        let mut shape = toml::Table::new();
+        for key in ["scalar", "rho", "m"] {
+            if let Some(v) = table.remove(key) {
+                shape.insert(key.into(), v);
+            }
+        }
+        let keys = ShapeKeys::deserialize(toml::Value::Table(shape)).map_err(D::Error::custom)?;
+        let settings =
+            Settings::<f64>::deserialize(toml::Value::Table(table)).map_err(D::Error::custom)?;
+        Ok(Self {
+            scalar: keys.scalar,
+            rho: keys.rho,
+            m: keys.m,
+            settings,
+        })
+    }
 }
-fn neg_inf() -> f64 {
-    f64::NEG_INFINITY
-}
-fn pos_inf() -> f64 {
-    f64::INFINITY
+
+impl serde::Serialize for DdflSpec {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        #[derive(serde::Serialize)]
+        struct Flat<'a> {
+            scalar: Scalar,
+            rho: usize,
+            m: usize,
+            #[serde(flatten)]
+            settings: &'a Settings<f64>,
+        }
+        Flat {
+            scalar: self.scalar,
+            rho: self.rho,
+            m: self.m,
+            settings: &self.settings,
+        }
+        .serialize(s)
+    }
 }
 
 impl DdflSpec {
-    /// The paper's controller at sample period `t` with excitation seed `seed`.
+    /// The paper's controller (ρ = 2, m = 3, l = 8, K = [−20, −10], f64) at
+    /// sample period `t` with excitation seed `seed`.
     pub fn paper(t: f64, seed: u64) -> Self {
+        let mut settings = Settings::new(t, &[-20.0, -10.0]);
+        settings.l = Some(8);
+        settings.seed = seed;
         Self {
             scalar: Scalar::F64,
             rho: 2,
             m: 3,
-            l: 8,
-            t,
-            gains: vec![-20.0, -10.0],
-            excitation: ExcitationSpec::default(),
-            seed,
-            u_min: f64::NEG_INFINITY,
-            u_max: f64::INFINITY,
-            rate_limit: None,
-            y_min: f64::NEG_INFINITY,
-            y_max: f64::INFINITY,
-            safe_u: None,
-            beta_sign: None,
-            beta_min: None,
-            y_resolution: None,
+            settings,
         }
     }
 
-    fn config<F: Real, const RHO: usize>(&self) -> Result<Config<F, RHO>, String> {
-        let k: [f64; RHO] = self.gains.clone().try_into().map_err(|g: Vec<f64>| {
-            format!(
-                "controller.gains: expected {RHO} gains (one per ξ), got {}",
-                g.len()
-            )
-        })?;
-        let f = F::from_f64;
-        let mut c = Config::<F, RHO>::new(f(self.t), k.map(f));
-        c.excitation = match self.excitation {
-            ExcitationSpec::Gaussian {
-                mean,
-                std_dev,
-                bound,
-            } => Excitation::Gaussian {
-                mean: f(mean),
-                std_dev: f(std_dev),
-                bound: f(bound),
-            },
-            ExcitationSpec::Prbs {
-                mean,
-                amplitude,
-                hold,
-            } => Excitation::Prbs {
-                mean: f(mean),
-                amplitude: f(amplitude),
-                hold,
-            },
-        };
-        c.seed = self.seed;
-        c.limits = Limits {
-            u_min: f(self.u_min),
-            u_max: f(self.u_max),
-            rate: self.rate_limit.map(f),
-            u_initial: f(0.0f64.clamp(self.u_min, self.u_max)),
-        };
-        c.y_min = f(self.y_min);
-        c.y_max = f(self.y_max);
-        c.safe = match self.safe_u {
-            Some(u) => SafeAction::Fixed(f(u)),
-            None => SafeAction::Hold,
-        };
-        c.acceptance.beta_sign = match self.beta_sign {
-            None => None,
-            Some(1) => Some(Sign::Positive),
-            Some(-1) => Some(Sign::Negative),
-            Some(s) => return Err(format!("controller.beta_sign: expected 1 or -1, got {s}")),
-        };
-        if let Some(b) = self.beta_min {
-            c.acceptance.beta_min = f(b);
-        }
-        if let Some(r) = self.y_resolution {
-            c.acceptance.y_resolution = f(r);
-        }
-        Ok(c)
+    /// The sample period T (s).
+    pub fn t(&self) -> f64 {
+        self.settings.sample_period
     }
 
-    /// Builds the controller; errors name the offending field.
+    /// The gains K.
+    pub fn gains(&self) -> Vec<f64> {
+        self.settings.gains.to_vec()
+    }
+
+    /// Builds the controller; errors name the offending field. The shapes
+    /// it can build are [`ddfl_core::SHAPES`].
     pub fn build(&self) -> Result<Box<dyn SampledController>, String> {
-        macro_rules! shape {
-            ($rho:literal, $n:literal, $m:literal, [$($l:literal),*]) => { $(
-                if (self.rho, self.m, self.l) == ($rho, $m, $l) {
-                    return match self.scalar {
-                        Scalar::F64 => Ddfl::<f64, $rho, $n, $m, $l>::boxed(self),
-                        Scalar::F32 => Ddfl::<f32, $rho, $n, $m, $l>::boxed(self),
-                    };
+        let spec = self;
+        macro_rules! dispatch {
+            ($(($rho:literal, $n:literal: $($m:literal)*))*) => {
+                match (spec.rho, spec.m) {
+                    $($(($rho, $m) => {
+                        return match spec.scalar {
+                            Scalar::F64 => Ddfl::<f64, $rho, $n, $m>::boxed(spec),
+                            Scalar::F32 => Ddfl::<f32, $rho, $n, $m>::boxed(spec),
+                        };
+                    })*)*
+                    _ => {}
                 }
-            )* };
+            };
         }
-        shape!(1, 2, 2, [4, 6, 8]);
-        shape!(1, 2, 3, [4, 6, 8]);
-        shape!(1, 2, 4, [4, 6, 8]);
-        shape!(1, 2, 8, [4, 6, 8]);
-        shape!(2, 3, 3, [6, 8, 10, 12]);
-        shape!(2, 3, 4, [6, 8, 10, 12]);
-        shape!(2, 3, 5, [6, 8, 10, 12]);
-        shape!(2, 3, 6, [6, 8, 10, 12]);
-        shape!(2, 3, 8, [6, 8, 10, 12]);
-        shape!(2, 3, 16, [6, 8, 10, 12]);
-        shape!(3, 4, 4, [8, 10, 12]);
-        shape!(3, 4, 5, [8, 10, 12]);
-        shape!(3, 4, 6, [8, 10, 12]);
-        shape!(3, 4, 8, [8, 10, 12]);
-        shape!(3, 4, 16, [8, 10, 12]);
-        shape!(4, 5, 5, [10, 12]);
-        shape!(4, 5, 6, [10, 12]);
-        shape!(4, 5, 10, [10, 12]);
-        shape!(4, 5, 16, [10, 12]);
-        Err(format!(
-                "controller: unsupported shape rho={}, m={}, l={}; supported: rho=1: m in [2,3,4,8], l in [4,6,8]; \
-                 rho=2: m in [3,4,5,6,8,16], l in [6,8,10,12]; rho=3: m in [4,5,6,8,16], l in [8,10,12]; \
-                 rho=4: m in [5,6,10,16], l in [10,12]",
-            self.rho, self.m, self.l
-        ))
+        ddfl_core::for_each_shape!(dispatch);
+        Err(unsupported_shape(self.rho, self.m))
     }
 }
 
+/// The error for a shape outside the table, listing the table.
+pub fn unsupported_shape(rho: usize, m: usize) -> String {
+    format!("controller: unsupported shape rho={rho}, m={m}; supported: {ShapeTable}")
+}
+
+/// A configuration error of the core, named by its `[controller]` key.
+fn config_error(e: ConfigError, spec: &DdflSpec) -> String {
+    let field = match e {
+        ConfigError::SamplePeriod => "T",
+        ConfigError::Gains => {
+            return format!(
+                "controller.gains: expected {} finite gains (one per xi), got {:?}",
+                spec.rho, spec.settings.gains
+            )
+        }
+        ConfigError::Poles => "gains",
+        ConfigError::Reference => "reference",
+        ConfigError::ActuatorLimits => "u_min/u_max/rate_limit/u_initial",
+        ConfigError::OutputBounds => "y_min/y_max",
+        ConfigError::Excitation => "excitation",
+        ConfigError::SafeOutput => "safe_u",
+        ConfigError::BetaMin => "beta_min",
+        ConfigError::Acceptance => {
+            "max_error_bound/y_resolution/rank_tolerance/max_excitation_samples"
+        }
+        ConfigError::Columns => "l",
+        ConfigError::Model => "m",
+    };
+    format!("controller.{field}: {e}")
+}
+
 /// ddfl-core behind [`SampledController`].
-pub struct Ddfl<F, const RHO: usize, const N: usize, const M: usize, const L: usize> {
-    ctl: Controller<F, RHO, N, M, L>,
+pub struct Ddfl<F, const RHO: usize, const N: usize, const M: usize> {
+    ctl: Controller<F, RHO, N, M>,
     label: String,
     was_exciting: bool,
 }
 
-impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
-    Ddfl<F, RHO, N, M, L>
-{
+impl<F: Real, const RHO: usize, const N: usize, const M: usize> Ddfl<F, RHO, N, M> {
     fn boxed(spec: &DdflSpec) -> Result<Box<dyn SampledController>, String> {
-        let cfg = spec.config::<F, RHO>()?;
-        let ctl =
-            Controller::<F, RHO, N, M, L>::new(cfg).map_err(|e| format!("controller: {e}"))?;
+        let settings = spec.settings.to_scalar::<F>();
+        let ctl = Controller::<F, RHO, N, M>::new(&settings).map_err(|e| config_error(e, spec))?;
         Ok(Box::new(Self {
-            ctl,
             label: format!(
-                "ddfl ({}, rho={RHO}, m={M}, l={L})",
-                core::any::type_name::<F>()
+                "ddfl ({}, rho={RHO}, m={M}, l={})",
+                core::any::type_name::<F>(),
+                ctl.config().columns()
             ),
+            ctl,
             was_exciting: true,
         }))
     }
@@ -387,8 +307,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>
     }
 }
 
-impl<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize> SampledController
-    for Ddfl<F, RHO, N, M, L>
+impl<F: Real, const RHO: usize, const N: usize, const M: usize> SampledController
+    for Ddfl<F, RHO, N, M>
 {
     fn name(&self) -> String {
         self.label.clone()

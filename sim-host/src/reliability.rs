@@ -57,8 +57,8 @@ fn fault_cases_for(nominal: &Metrics) -> Vec<FaultCase> {
     };
     let mut limited = base.clone();
     limited.name = "actuator-limit".into();
-    limited.controller.u_min = -0.5 * nominal_u;
-    limited.controller.u_max = 0.5 * nominal_u;
+    limited.controller.settings.u_min = -0.5 * nominal_u;
+    limited.controller.settings.u_max = 0.5 * nominal_u;
     vec![
         with(
             "stuck",
@@ -177,7 +177,10 @@ pub fn run_faults() -> Vec<FaultOutcome> {
                     deviation = deviation.max(d);
                 }
             }
-            let (lo, hi) = (fc.scenario.controller.u_min, fc.scenario.controller.u_max);
+            let (lo, hi) = (
+                fc.scenario.controller.settings.u_min,
+                fc.scenario.controller.settings.u_max,
+            );
             FaultOutcome {
                 name: fc.name,
                 injected: fc.injected,

@@ -107,10 +107,10 @@ pub fn replay(log_path: &Path, spec: Option<DdflSpec>, out_path: &Path) -> Resul
     let (samples, t) = read_log(&text).map_err(|e| anyhow!("{}: {e}", log_path.display()))?;
     let spec = match spec {
         Some(s) => {
-            if ((s.t - t) / t).abs() > PERIOD_TOLERANCE {
+            if ((s.t() - t) / t).abs() > PERIOD_TOLERANCE {
                 bail!(
                     "controller.T = {} does not match the log's sampling period {t}",
-                    s.t
+                    s.t()
                 );
             }
             s

@@ -6,7 +6,7 @@
 use crate::metrics::Metrics;
 use crate::reproduce::{Reproduction, SweepPoint};
 use crate::sampled_loop::Trace;
-use crate::scenario::RunResult;
+use crate::scenario::{Role, RunResult};
 use anyhow::{Context, Result};
 use plotters::prelude::*;
 use serde_json::{json, Value};
@@ -237,13 +237,16 @@ pub fn summary_json(rep: &Reproduction) -> Value {
         .cases
         .iter()
         .map(|c| {
-            let mut v = metrics_json(&c.results[0].metrics);
+            let ddfl = c.ddfl();
+            let mut v = metrics_json(&ddfl.metrics);
             let o = v.as_object_mut().expect("object");
             o.insert("name".into(), json!(c.scenario.name));
-            o.insert("T".into(), json!(c.scenario.controller.t));
-            o.insert("controller".into(), json!(c.results[0].controller));
-            let baselines: Vec<Value> = c.results[1..]
+            o.insert("T".into(), json!(c.scenario.controller.t()));
+            o.insert("controller".into(), json!(ddfl.controller));
+            let baselines: Vec<Value> = c
+                .results
                 .iter()
+                .filter(|r| r.role != Role::Ddfl)
                 .map(|r| {
                     let mut b = metrics_json(&r.metrics);
                     b.as_object_mut()
@@ -343,20 +346,15 @@ const PURPLE_: RGBColor = RGBColor(148, 103, 189);
 /// Writes every file of the reproduction into `stage`.
 pub fn write_reproduction(stage: &Staging, rep: &Reproduction) -> Result<()> {
     for c in &rep.cases {
-        for (i, r) in c.results.iter().enumerate() {
-            let suffix = match i {
-                0 => String::new(),
-                1 => "_oracle".into(),
-                _ => "_adrc".into(),
-            };
+        for r in &c.results {
             write_trace_csv(
-                &stage.path(&format!("{}{suffix}.csv", c.scenario.name)),
+                &stage.path(&format!("{}{}.csv", c.scenario.name, r.role.file_suffix())),
                 &r.trace,
                 2,
             )?;
         }
     }
-    let tr = |i: usize| &rep.cases[i].results[0].trace;
+    let tr = |i: usize| &rep.cases[i].ddfl().trace;
     let pts = |t: &Trace, f: &dyn Fn(&crate::sampled_loop::Record) -> f64| -> Vec<(f64, f64)> {
         t.records.iter().map(|r| (r.t, f(r))).collect()
     };

@@ -3,7 +3,7 @@
 
 use crate::metrics::{loglog_slope, median, Metrics};
 use crate::plants::BetaPerturbation;
-use crate::scenario::{PlantSpec, RunResult, Scenario};
+use crate::scenario::{PlantSpec, Role, RunResult, Scenario};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -19,8 +19,18 @@ pub const BETA_NOMINAL: f64 = 2.0;
 pub struct Case {
     /// The scenario.
     pub scenario: Scenario,
-    /// ddfl first, then the baselines.
+    /// ddfl and the baselines, each with its role.
     pub results: Vec<RunResult>,
+}
+
+impl Case {
+    /// The result of the ddfl controller under test.
+    pub fn ddfl(&self) -> &RunResult {
+        self.results
+            .iter()
+            .find(|r| r.role == Role::Ddfl)
+            .expect("run_all always runs ddfl")
+    }
 }
 
 /// One point of the sampling-time sweep (medians over the seeds).

@@ -11,7 +11,7 @@
 //! perturbation = "0.3sin"   # none | 0.3sin
 //! initial = [1.0, 0.0, 2.5, 0.0]
 //!
-//! [controller]
+//! [controller]               # the shape, then any field of ddfl_core::Settings
 //! scalar = "f64"            # f32 | f64
 //! rho = 2
 //! m = 3
@@ -20,6 +20,9 @@
 //! gains = [-20.0, -10.0]
 //! excitation = { kind = "gaussian", std_dev = 1.0, bound = 4.0 }
 //! seed = 1
+//! # u_min, u_max, rate_limit, u_initial, y_min, y_max, safe_u, reference,
+//! # beta_sign, beta_min, y_resolution, max_error_bound, rank_tolerance,
+//! # max_excitation_samples: see the Settings docs
 //!
 //! [simulation]
 //! noise_std = 0.0
@@ -175,9 +178,36 @@ pub struct Scenario {
     pub baselines: BaselineSpec,
 }
 
+/// What a controller is in a scenario: the one under test or a baseline.
+/// Output files and reports are named by it, never by position.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Role {
+    /// The ddfl controller under test.
+    Ddfl,
+    /// Exact feedback linearization with the true α, β and ξ.
+    Oracle,
+    /// ADRC (ESO) with b0 from ddfl's identification window.
+    Adrc,
+}
+
+impl Role {
+    /// The suffix of the role's output files: `""` for ddfl, `"_oracle"`,
+    /// `"_adrc"`.
+    pub fn file_suffix(self) -> &'static str {
+        match self {
+            Self::Ddfl => "",
+            Self::Oracle => "_oracle",
+            Self::Adrc => "_adrc",
+        }
+    }
+}
+
 /// One controller's result in a scenario.
 #[derive(Clone, Debug)]
 pub struct RunResult {
+    /// What the controller is in the scenario.
+    pub role: Role,
     /// Controller name.
     pub controller: String,
     /// Metrics.
@@ -244,13 +274,13 @@ impl Scenario {
                 self.controller.rho
             ));
         }
-        if !(self.controller.t.is_finite()
-            && self.controller.t > 0.0
-            && self.controller.t < self.duration)
+        if !(self.controller.t().is_finite()
+            && self.controller.t() > 0.0
+            && self.controller.t() < self.duration)
         {
             return Err(format!(
                 "controller.T: expected 0 < T < duration, got {}",
-                self.controller.t
+                self.controller.t()
             ));
         }
         let sim = &self.simulation;
@@ -308,11 +338,11 @@ impl Scenario {
     pub fn loop_options(&self) -> LoopOptions {
         let sim = &self.simulation;
         LoopOptions {
-            t: self.controller.t,
+            t: self.controller.t(),
             duration: self.duration,
             substeps: sim
                 .substeps
-                .unwrap_or_else(|| default_substeps(self.controller.t)),
+                .unwrap_or_else(|| default_substeps(self.controller.t())),
             noise_std: sim.noise_std,
             noise_seed: sim.noise_seed,
             quantization: sim.quantization,
@@ -324,34 +354,36 @@ impl Scenario {
     /// Runs ddfl only.
     pub fn run_ddfl(&self) -> Result<RunResult, String> {
         let mut ctl = self.controller.build()?;
-        Ok(self.run_one(ctl.as_mut()))
+        Ok(self.run_one(Role::Ddfl, ctl.as_mut()))
     }
 
-    fn run_one(&self, ctl: &mut dyn SampledController) -> RunResult {
+    fn run_one(&self, role: Role, ctl: &mut dyn SampledController) -> RunResult {
         let (plant, z0) = self.plant.build();
         let trace = simulate(plant.as_ref(), ctl, &z0, &self.loop_options());
         let metrics = Metrics::of(&trace, plant.dim() - plant.relative_degree());
         RunResult {
+            role,
             controller: trace.controller.clone(),
             metrics,
             trace,
         }
     }
 
-    /// Runs ddfl and the configured baselines (ddfl first).
+    /// Runs ddfl and the configured baselines (ddfl first; each result
+    /// carries its [`Role`]).
     pub fn run_all(&self) -> Result<Vec<RunResult>, String> {
         let mut out = vec![self.run_ddfl()?];
         if self.baselines.oracle {
-            out.push(self.run_one(&mut Oracle::new(self.controller.gains.clone())));
+            out.push(self.run_one(Role::Oracle, &mut Oracle::new(self.controller.gains())));
         }
         if let Some(w) = self.baselines.adrc_omega_o {
             let mut adrc = Adrc::new(
-                self.controller.gains.clone(),
-                self.controller.t,
+                self.controller.gains(),
+                self.controller.t(),
                 w,
                 self.controller.build()?,
             );
-            out.push(self.run_one(&mut adrc));
+            out.push(self.run_one(Role::Adrc, &mut adrc));
         }
         Ok(out)
     }

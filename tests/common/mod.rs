@@ -2,7 +2,7 @@
 //! estimator assumes, and a batch reference of the paper's β̂.
 #![allow(dead_code)]
 
-use ddfl::core_ctl::{Config, Controller, Gains, Model, Phase, Real};
+use ddfl::core_ctl::{Controller, Gains, Model, Phase, Real, Settings};
 use nalgebra::{DMatrix, DVector, SMatrix};
 
 /// The exact discrete chain-of-integrators plant with constant α: x(k+1) =
@@ -64,7 +64,7 @@ pub struct Exactness {
 
 /// Runs the controller in scalar type `F` on the exact plant (simulated in
 /// f64, measured as `F`), comparing β̂ and x̂ with the truth over the first
-/// `check` running samples.
+/// `check` running samples, with l = `L` identification columns.
 pub fn exactness<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(
     t: f64,
     x0: [f64; N],
@@ -120,9 +120,10 @@ fn run_exact<F: Real, const RHO: usize, const N: usize, const M: usize, const L:
     let model64 = Model::<f64, RHO, N, M>::new(t).unwrap();
     let mut plant = ExactPlant::<N>::new(&model64, x0, beta);
     let k = gains_for::<RHO>().map(F::from_f64);
-    let mut cfg = Config::<F, RHO>::new(F::from_f64(t), k);
-    cfg.seed = seed;
-    let mut ctl = Controller::<F, RHO, N, M, L>::new(cfg).unwrap();
+    let mut settings = Settings::new(F::from_f64(t), &k);
+    settings.seed = seed;
+    settings.l = Some(L as u16);
+    let mut ctl = Controller::<F, RHO, N, M>::new(&settings).unwrap();
     let mut r = Exactness::default();
     let mut samples = 0usize;
     let p = model64.estimator();
