@@ -278,5 +278,24 @@ fn step_group(cr: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, step_group);
+/// The paper's case 1 (15 s, ddfl only) on the built-in Rust plant and on
+/// the same plant typed in as equations (`scenarios/case1_expr.toml`): the
+/// wall time of a whole simulation, RK4 substeps included.
+fn plant_group(cr: &mut Criterion) {
+    use ddfl::sim::scenario::Scenario;
+    let mut g = cr.benchmark_group("plant");
+    g.sample_size(20);
+    let builtin = Scenario::paper_case(1, 0.02, 1);
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/case1_expr.toml");
+    let typed = Scenario::from_toml(&std::fs::read_to_string(path).unwrap()).unwrap();
+    g.bench_function("case1_builtin_15s", |b| {
+        b.iter(|| black_box(builtin.run_ddfl().unwrap()))
+    });
+    g.bench_function("case1_expr_15s", |b| {
+        b.iter(|| black_box(typed.run_ddfl().unwrap()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, step_group, plant_group);
 criterion_main!(benches);

@@ -11,7 +11,7 @@
 use crate::{ConfigError, Excitation, Real};
 
 /// The largest relative degree a [`Settings`] can hold gains for (the
-/// model supports ρ ≤ 8; the run-time shape table, [`crate::shapes`], ρ ≤ 4).
+/// model supports ρ ≤ 8; the run-time shape table, [`crate::SHAPES`], ρ ≤ 4).
 pub const MAX_RHO: usize = 8;
 
 /// Gains K, one per ξᵢ (`K[i]` multiplies ξ̂ᵢ₊₁); exactly ρ entries.

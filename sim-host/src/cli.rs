@@ -177,8 +177,8 @@ fn run_scenario(file: &Path, out: &Path) -> Result<()> {
     let sc = load_scenario(file)?;
     let stage = Staging::new(out)?;
     let results = sc.run_all().map_err(|e| anyhow!(e))?;
-    let (plant, _) = sc.plant.build();
-    let n_eta = plant.dim() - plant.relative_degree();
+    let (plant, _) = sc.plant.build().map_err(|e| anyhow!(e))?;
+    let n_eta = plant.internal_dim();
     for r in &results {
         write_trace_csv(
             &stage.path(&format!("{}{}.csv", sc.name, r.role.file_suffix())),

@@ -36,4 +36,18 @@ pub trait Plant: Send + Sync {
     fn truth(&self, z: &[f64]) -> Truth;
     /// The default initial state.
     fn initial_state(&self) -> Vec<f64>;
+    /// The number of internal states n − ρ (the η of [`Truth`]); plants with
+    /// auxiliary states (e.g. the time of an expression plant) override it.
+    fn internal_dim(&self) -> usize {
+        self.dim() - self.relative_degree()
+    }
+    /// What went wrong in the plant's own equations during a run (e.g. an
+    /// expression that turned non-finite from finite inputs), if anything.
+    fn failure(&self) -> Option<String> {
+        None
+    }
+    /// Whether [`Plant::truth`] knows α and β (the oracle needs them).
+    fn has_truth(&self) -> bool {
+        true
+    }
 }

@@ -140,6 +140,9 @@ fn bounds(series: &[Series], log: (bool, bool)) -> ((f64, f64), (f64, f64)) {
 }
 
 /// A compact tick label: 3 significant digits, scientific when small/large.
+/// On a log axis only the decades and their 2× and 5× multiples are
+/// labelled ([`log_tick`]), so that labels of 8e-3, 9e-3 and 0.01 do not
+/// run into each other.
 fn tick(v: f64) -> String {
     if v == 0.0 {
         return "0".into();
@@ -151,6 +154,22 @@ fn tick(v: f64) -> String {
     } else {
         let s = format!("{v:.3}");
         s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+/// [`tick`] on a log axis: empty except at 1, 2 and 5 × 10^k.
+fn log_tick(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return String::new();
+    }
+    let mantissa = v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .any(|m| (mantissa - m).abs() < 1e-6 * m)
+    {
+        tick(v)
+    } else {
+        String::new()
     }
 }
 
@@ -171,8 +190,8 @@ pub fn chart(
             ch.configure_mesh()
                 .x_desc(labels.0)
                 .y_desc(labels.1)
-                .x_label_formatter(&|v| tick(*v))
-                .y_label_formatter(&|v| tick(*v))
+                .x_label_formatter(&|v| if log.0 { log_tick(*v) } else { tick(*v) })
+                .y_label_formatter(&|v| if log.1 { log_tick(*v) } else { tick(*v) })
                 .draw()?;
             for s in series {
                 let pts: Vec<(f64, f64)> = s

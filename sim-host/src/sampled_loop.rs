@@ -24,13 +24,13 @@ pub struct Quantization {
 }
 
 impl Quantization {
-    /// One step of the converter.
-    pub fn step(&self) -> f64 {
+    /// The converter's resolution (one code, in the units of y).
+    pub fn resolution(&self) -> f64 {
         (self.hi - self.lo) / ((1u64 << self.bits) - 1) as f64
     }
     /// The converted value.
     pub fn apply(&self, y: f64) -> f64 {
-        let s = self.step();
+        let s = self.resolution();
         self.lo + ((y.clamp(self.lo, self.hi) - self.lo) / s).round() * s
     }
 }

@@ -6,7 +6,7 @@
 //! duration = 15.0
 //!
 //! [plant]
-//! name = "paper"            # paper | minimum-phase | rho3 | rho1
+//! name = "paper"            # paper | minimum-phase | rho3 | rho1 | expr (equations: plants/expr.rs)
 //! delta = 1.0
 //! perturbation = "0.3sin"   # none | 0.3sin
 //! initial = [1.0, 0.0, 2.5, 0.0]
@@ -40,7 +40,9 @@ use crate::controllers::{DdflSpec, SampledController};
 use crate::integrate::default_substeps;
 use crate::metrics::Metrics;
 use crate::plant::Plant;
-use crate::plants::{BetaPerturbation, MinimumPhase, PaperPlant, Rho1Plant, Rho3Plant};
+use crate::plants::{
+    BetaPerturbation, ExprPlant, ExprSpec, MinimumPhase, PaperPlant, Rho1Plant, Rho3Plant,
+};
 use crate::sampled_loop::{simulate, Injection, LoopOptions, Quantization, Trace};
 use serde::{Deserialize, Serialize};
 
@@ -76,11 +78,14 @@ pub enum PlantSpec {
         #[serde(default)]
         initial: Option<Vec<f64>>,
     },
+    /// [`ExprPlant`]: equations typed into the scenario file.
+    Expr(ExprSpec),
 }
 
 impl PlantSpec {
-    /// The plant and its initial state.
-    pub fn build(&self) -> (Box<dyn Plant>, Vec<f64>) {
+    /// The plant and its initial state; errors (of an expression plant)
+    /// name the field.
+    pub fn build(&self) -> Result<(Box<dyn Plant>, Vec<f64>), String> {
         let (p, init): (Box<dyn Plant>, &Option<Vec<f64>>) = match self {
             Self::Paper {
                 delta,
@@ -96,9 +101,14 @@ impl PlantSpec {
             Self::MinimumPhase { initial } => (Box::new(MinimumPhase), initial),
             Self::Rho3 { initial } => (Box::new(Rho3Plant), initial),
             Self::Rho1 { initial } => (Box::new(Rho1Plant), initial),
+            Self::Expr(spec) => {
+                let p = ExprPlant::new(spec)?;
+                let z0 = p.initial_state();
+                return Ok((Box::new(p), z0));
+            }
         };
         let z0 = init.clone().unwrap_or_else(|| p.initial_state());
-        (p, z0)
+        Ok((p, z0))
     }
 }
 
@@ -257,7 +267,13 @@ impl Scenario {
                 self.duration
             ));
         }
-        let (plant, z0) = self.plant.build();
+        let (plant, z0) = self.plant.build()?;
+        if self.baselines.oracle && !plant.has_truth() {
+            return Err(
+                "baselines.oracle: the oracle needs plant.alpha and plant.beta (or set oracle = false)"
+                    .into(),
+            );
+        }
         if z0.len() != plant.dim() {
             return Err(format!(
                 "plant.initial: expected {} values for plant `{}`, got {}",
@@ -354,19 +370,22 @@ impl Scenario {
     /// Runs ddfl only.
     pub fn run_ddfl(&self) -> Result<RunResult, String> {
         let mut ctl = self.controller.build()?;
-        Ok(self.run_one(Role::Ddfl, ctl.as_mut()))
+        self.run_one(Role::Ddfl, ctl.as_mut())
     }
 
-    fn run_one(&self, role: Role, ctl: &mut dyn SampledController) -> RunResult {
-        let (plant, z0) = self.plant.build();
+    fn run_one(&self, role: Role, ctl: &mut dyn SampledController) -> Result<RunResult, String> {
+        let (plant, z0) = self.plant.build()?;
         let trace = simulate(plant.as_ref(), ctl, &z0, &self.loop_options());
-        let metrics = Metrics::of(&trace, plant.dim() - plant.relative_degree());
-        RunResult {
+        if let Some(f) = plant.failure() {
+            return Err(f);
+        }
+        let metrics = Metrics::of(&trace, plant.internal_dim());
+        Ok(RunResult {
             role,
             controller: trace.controller.clone(),
             metrics,
             trace,
-        }
+        })
     }
 
     /// Runs ddfl and the configured baselines (ddfl first; each result
@@ -374,7 +393,7 @@ impl Scenario {
     pub fn run_all(&self) -> Result<Vec<RunResult>, String> {
         let mut out = vec![self.run_ddfl()?];
         if self.baselines.oracle {
-            out.push(self.run_one(Role::Oracle, &mut Oracle::new(self.controller.gains())));
+            out.push(self.run_one(Role::Oracle, &mut Oracle::new(self.controller.gains()))?);
         }
         if let Some(w) = self.baselines.adrc_omega_o {
             let mut adrc = Adrc::new(
@@ -383,7 +402,7 @@ impl Scenario {
                 w,
                 self.controller.build()?,
             );
-            out.push(self.run_one(Role::Adrc, &mut adrc));
+            out.push(self.run_one(Role::Adrc, &mut adrc)?);
         }
         Ok(out)
     }

@@ -1,11 +1,14 @@
 //! The plants, one per file, each with its equations in its doc comment.
-//! All are written directly in normal-form coordinates z = (ξ, η).
+//! All are written directly in normal-form coordinates z = (ξ, η); an
+//! [`ExprPlant`] is typed into a scenario file.
 
+mod expr;
 mod minimum_phase;
 mod paper;
 mod rho1;
 mod rho3;
 
+pub use expr::{ExprPlant, ExprSpec, FUNCTIONS};
 pub use minimum_phase::MinimumPhase;
 pub use paper::{BetaPerturbation, PaperPlant};
 pub use rho1::Rho1Plant;
