@@ -67,36 +67,401 @@ pub struct ExprSpec {
     pub parameters: BTreeMap<String, f64>,
 }
 
-/// One parsed expression: a plain variable is read directly; anything else
-/// is an exmex expression whose variables (in exmex's order) are gathered
-/// from the value slots.
-#[derive(Debug)]
+/// One parsed expression, ready for the per-stage evaluation: a plain
+/// variable is read directly; anything else is a tree of closures built
+/// from a postfix [`Program`] lowered from the validated tokens.
+///
+/// exmex is the parser of record: it parses every expression (its errors
+/// are the syntax errors reported), and at construction the tree is
+/// evaluated beside exmex's own evaluation at several points and must agree
+/// to rounding (and with the postfix program bit for bit). The tree exists
+/// for speed: exmex's evaluation costs about 85 ns per expression here
+/// (≈ 20 ns for a bare variable), which made the paper's plant 15.7× slower
+/// typed in than built in; the tree makes it 2.7–3.8× (`cargo run
+/// --release --example plant_speed`).
 enum Compiled {
     Slot(usize),
-    /// Boxed: exmex's flat expression keeps its nodes inline (≈ 20 kB).
-    Expr {
-        ex: Box<FlatEx<f64>>,
-        slots: Vec<usize>,
-    },
+    Tree(Node),
 }
 
-/// The most variables one expression may use.
-const MAX_VARS: usize = 32;
+impl std::fmt::Debug for Compiled {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Slot(i) => write!(f, "Slot({i})"),
+            Self::Tree(_) => f.write_str("Tree(..)"),
+        }
+    }
+}
 
 impl Compiled {
     #[inline]
     fn eval(&self, values: &[f64]) -> f64 {
         match self {
-            Self::Slot(i) => values[*i],
-            Self::Expr { ex, slots } => {
-                let mut buf = [0.0; MAX_VARS];
-                for (b, s) in buf.iter_mut().zip(slots) {
-                    *b = values[*s];
+            Self::Slot(i) => values.get(*i).copied().unwrap_or(f64::NAN),
+            Self::Tree(t) => t(values),
+        }
+    }
+}
+
+/// The deepest evaluation stack a program may need.
+const MAX_DEPTH: usize = 32;
+
+/// The most value slots (states, u, t and parameters).
+const MAX_SLOTS: usize = 32;
+
+/// One instruction of a [`Program`] (postfix order).
+#[derive(Clone, Copy, Debug)]
+enum Instr {
+    Num(f64),
+    Var(usize),
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+    /// x^2 as x·x (exactly what powf(x, 2) returns, correctly rounded).
+    Square,
+    Neg,
+    Fn1(fn(f64) -> f64),
+    Min,
+    Max,
+}
+
+/// A postfix program with its verified stack depth and variable slots.
+#[derive(Debug)]
+struct Program {
+    code: Vec<Instr>,
+}
+
+impl Program {
+    /// Evaluates on the value slots. The depth and every slot were checked
+    /// when the program was built, so the stack never over- or underflows.
+    fn eval(&self, values: &[f64]) -> f64 {
+        let mut st = [0.0f64; MAX_DEPTH];
+        let mut sp = 0usize;
+        macro_rules! bin {
+            (|$a:ident, $b:ident| $e:expr) => {{
+                sp -= 1;
+                let ($a, $b) = (st[sp - 1], st[sp]);
+                st[sp - 1] = $e;
+            }};
+        }
+        for ins in &self.code {
+            match *ins {
+                Instr::Num(v) => {
+                    st[sp] = v;
+                    sp += 1;
                 }
-                ex.eval(&buf[..slots.len()]).unwrap_or(f64::NAN)
+                Instr::Var(i) => {
+                    st[sp] = values[i];
+                    sp += 1;
+                }
+                Instr::Neg => st[sp - 1] = -st[sp - 1],
+                Instr::Square => st[sp - 1] = st[sp - 1] * st[sp - 1],
+                Instr::Fn1(f) => st[sp - 1] = f(st[sp - 1]),
+                Instr::Add => bin!(|a, b| a + b),
+                Instr::Sub => bin!(|a, b| a - b),
+                Instr::Mul => bin!(|a, b| a * b),
+                Instr::Div => bin!(|a, b| a / b),
+                Instr::Pow => bin!(|a, b| a.powf(b)),
+                Instr::Min => bin!(|a, b| a.min(b)),
+                Instr::Max => bin!(|a, b| a.max(b)),
+            }
+        }
+        st[0]
+    }
+}
+
+/// A compiled expression node: a closure over the value slots.
+type Node = Box<dyn Fn(&[f64]) -> f64 + Send + Sync>;
+
+/// A leaf of the closure tree, kept apart so that binary nodes can read
+/// slots and constants directly instead of calling a child.
+enum Leaf {
+    Var(usize),
+    Num(f64),
+    Node(Node),
+}
+
+impl Leaf {
+    fn into_node(self) -> Node {
+        match self {
+            Leaf::Var(i) => Box::new(move |v: &[f64]| v[i]),
+            Leaf::Num(c) => Box::new(move |_: &[f64]| c),
+            Leaf::Node(n) => n,
+        }
+    }
+}
+
+/// A binary node with specialised leaves (slot or constant operands are
+/// read inline). `$op` is a `fn(f64, f64) -> f64`-shaped closure.
+macro_rules! binary {
+    ($a:expr, $b:expr, $op:expr) => {{
+        let op = $op;
+        match ($a, $b) {
+            (Leaf::Var(i), Leaf::Var(j)) => Leaf::Node(Box::new(move |v: &[f64]| op(v[i], v[j]))),
+            (Leaf::Var(i), Leaf::Num(c)) => Leaf::Node(Box::new(move |v: &[f64]| op(v[i], c))),
+            (Leaf::Num(c), Leaf::Var(j)) => Leaf::Node(Box::new(move |v: &[f64]| op(c, v[j]))),
+            (Leaf::Num(c), Leaf::Num(d)) => Leaf::Num(op(c, d)),
+            (Leaf::Node(x), Leaf::Var(j)) => Leaf::Node(Box::new(move |v: &[f64]| op(x(v), v[j]))),
+            (Leaf::Node(x), Leaf::Num(c)) => Leaf::Node(Box::new(move |v: &[f64]| op(x(v), c))),
+            (Leaf::Var(i), Leaf::Node(y)) => Leaf::Node(Box::new(move |v: &[f64]| op(v[i], y(v)))),
+            (Leaf::Num(c), Leaf::Node(y)) => Leaf::Node(Box::new(move |v: &[f64]| op(c, y(v)))),
+            (Leaf::Node(x), Leaf::Node(y)) => Leaf::Node(Box::new(move |v: &[f64]| op(x(v), y(v)))),
+        }
+    }};
+}
+
+/// A unary node (constants folded).
+fn unary(a: Leaf, op: fn(f64) -> f64) -> Leaf {
+    match a {
+        Leaf::Num(c) => Leaf::Num(op(c)),
+        Leaf::Var(i) => Leaf::Node(Box::new(move |v: &[f64]| op(v[i]))),
+        Leaf::Node(x) => Leaf::Node(Box::new(move |v: &[f64]| op(x(v)))),
+    }
+}
+
+impl Program {
+    /// The program as a tree of closures (the same operations in the same
+    /// order, so the same value bit for bit; constant subterms are folded).
+    fn to_closure(&self) -> Node {
+        let mut st: Vec<Leaf> = Vec::new();
+        for ins in &self.code {
+            let leaf = match *ins {
+                Instr::Num(c) => Leaf::Num(c),
+                Instr::Var(i) => Leaf::Var(i),
+                Instr::Neg => unary(st.pop().expect("verified depth"), |x| -x),
+                Instr::Square => unary(st.pop().expect("verified depth"), |x| x * x),
+                Instr::Fn1(f) => unary(st.pop().expect("verified depth"), f),
+                bin => {
+                    let b = st.pop().expect("verified depth");
+                    let a = st.pop().expect("verified depth");
+                    match bin {
+                        Instr::Add => binary!(a, b, |x: f64, y: f64| x + y),
+                        Instr::Sub => binary!(a, b, |x: f64, y: f64| x - y),
+                        Instr::Mul => binary!(a, b, |x: f64, y: f64| x * y),
+                        Instr::Div => binary!(a, b, |x: f64, y: f64| x / y),
+                        Instr::Pow => binary!(a, b, |x: f64, y: f64| x.powf(y)),
+                        Instr::Min => binary!(a, b, |x: f64, y: f64| x.min(y)),
+                        _ => binary!(a, b, |x: f64, y: f64| x.max(y)),
+                    }
+                }
+            };
+            st.push(leaf);
+        }
+        st.pop().expect("verified: one value").into_node()
+    }
+}
+
+/// An entry of the operator stack while lowering.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Pending {
+    /// A binary operator.
+    Bin(char),
+    /// A unary minus.
+    Neg,
+    /// An open parenthesis; `Some(index)` if it opens a function call (the
+    /// function's index in [`FUNCTIONS`]).
+    Open(Option<usize>),
+}
+
+/// Binding strength: + − 1, * / 2, unary minus 3, ^ 4 (so −x^2 = −(x²)).
+fn precedence(p: Pending) -> u8 {
+    match p {
+        Pending::Bin('+' | '-') => 1,
+        Pending::Bin('*' | '/') => 2,
+        Pending::Neg => 3,
+        Pending::Bin(_) => 4,
+        Pending::Open(_) => 0,
+    }
+}
+
+fn instr_of(p: Pending) -> Option<Instr> {
+    Some(match p {
+        Pending::Bin('+') => Instr::Add,
+        Pending::Bin('-') => Instr::Sub,
+        Pending::Bin('*') => Instr::Mul,
+        Pending::Bin('/') => Instr::Div,
+        Pending::Bin('^') => Instr::Pow,
+        Pending::Neg => Instr::Neg,
+        _ => return None,
+    })
+}
+
+fn function_instr(index: usize) -> Instr {
+    match FUNCTIONS[index] {
+        "sin" => Instr::Fn1(f64::sin),
+        "cos" => Instr::Fn1(f64::cos),
+        "tan" => Instr::Fn1(f64::tan),
+        "exp" => Instr::Fn1(f64::exp),
+        "ln" => Instr::Fn1(f64::ln),
+        "sqrt" => Instr::Fn1(f64::sqrt),
+        "abs" => Instr::Fn1(f64::abs),
+        "tanh" => Instr::Fn1(f64::tanh),
+        "atan" => Instr::Fn1(f64::atan),
+        "min" => Instr::Min,
+        _ => Instr::Max,
+    }
+}
+
+/// The number of arguments of function `index`.
+fn arity(index: usize) -> usize {
+    if matches!(FUNCTIONS[index], "min" | "max") {
+        2
+    } else {
+        1
+    }
+}
+
+/// Lowers validated tokens to a postfix program (shunting-yard), checking
+/// the argument counts and the stack depth.
+fn lower(tokens: &[(usize, Token)], names: &[String]) -> Result<Program, String> {
+    let mut code = Vec::new();
+    let mut ops: Vec<Pending> = Vec::new();
+    // Per open function call: the arguments seen so far.
+    let mut args: Vec<usize> = Vec::new();
+    let mut expect_operand = true;
+    let flush = |ops: &mut Vec<Pending>, code: &mut Vec<Instr>, min_prec: u8, right: bool| {
+        while let Some(&top) = ops.last() {
+            let p = precedence(top);
+            let pops = if right { p > min_prec } else { p >= min_prec };
+            if top == Pending::Open(None) || matches!(top, Pending::Open(Some(_))) || !pops {
+                break;
+            }
+            ops.pop();
+            if let Some(i) = instr_of(top) {
+                code.push(i);
+            }
+        }
+    };
+    for (k, (pos, tok)) in tokens.iter().enumerate() {
+        let col = pos + 1;
+        match tok {
+            Token::Number(v) => {
+                code.push(Instr::Num(*v));
+                expect_operand = false;
+            }
+            Token::Ident(id) if matches!(tokens.get(k + 1), Some((_, Token::Op('(')))) => {
+                let f = FUNCTIONS
+                    .iter()
+                    .position(|f| f == id)
+                    .ok_or_else(|| format!("column {col}: unknown function `{id}`"))?;
+                ops.push(Pending::Open(Some(f)));
+                args.push(1);
+                expect_operand = true;
+            }
+            Token::Ident(id) => {
+                let ins = match names.iter().position(|n| n == id) {
+                    Some(i) => Instr::Var(i),
+                    None => Instr::Num(match id.as_str() {
+                        "e" | "E" => std::f64::consts::E,
+                        "pi" | "PI" | "π" => std::f64::consts::PI,
+                        "tau" | "TAU" => std::f64::consts::TAU,
+                        _ => return Err(format!("column {col}: unknown variable `{id}`")),
+                    }),
+                };
+                code.push(ins);
+                expect_operand = false;
+            }
+            Token::Op('(') => {
+                // The `(` of a function call was pushed with its name.
+                let is_call = k > 0
+                    && matches!(tokens[k - 1].1, Token::Ident(ref id) if FUNCTIONS.contains(&id.as_str()));
+                if !is_call {
+                    ops.push(Pending::Open(None));
+                }
+                expect_operand = true;
+            }
+            Token::Op(')') | Token::Op(',') => {
+                flush(&mut ops, &mut code, 1, false);
+                match ops.last().copied() {
+                    Some(Pending::Open(f)) => {
+                        if *tok == Token::Op(',') {
+                            match (f, args.last_mut()) {
+                                (Some(_), Some(n)) => *n += 1,
+                                _ => {
+                                    return Err(format!(
+                                        "column {col}: `,` outside a function call"
+                                    ))
+                                }
+                            }
+                            expect_operand = true;
+                            continue;
+                        }
+                        ops.pop();
+                        if let Some(fi) = f {
+                            let n = args.pop().unwrap_or(0);
+                            if n != arity(fi) {
+                                return Err(format!(
+                                    "column {col}: `{}` takes {} argument(s), got {n}",
+                                    FUNCTIONS[fi],
+                                    arity(fi)
+                                ));
+                            }
+                            code.push(function_instr(fi));
+                        }
+                        expect_operand = false;
+                    }
+                    _ => {
+                        return Err(format!(
+                            "column {col}: unbalanced `{}`",
+                            if *tok == Token::Op(')') { ')' } else { ',' }
+                        ))
+                    }
+                }
+            }
+            Token::Op('-') if expect_operand => ops.push(Pending::Neg),
+            Token::Op('+') if expect_operand => {}
+            Token::Op(c) => {
+                let p = Pending::Bin(*c);
+                flush(&mut ops, &mut code, precedence(p), *c == '^');
+                ops.push(p);
+                expect_operand = true;
             }
         }
     }
+    while let Some(top) = ops.pop() {
+        match instr_of(top) {
+            Some(i) => code.push(i),
+            None => return Err("unbalanced `(`".into()),
+        }
+    }
+    // The stack depth, and that the program leaves exactly one value.
+    let mut depth = 0usize;
+    let mut max_depth = 0usize;
+    for ins in &code {
+        match ins {
+            Instr::Num(_) | Instr::Var(_) => depth += 1,
+            Instr::Neg | Instr::Square | Instr::Fn1(_) => {
+                if depth == 0 {
+                    return Err("an operator lacks its operand".into());
+                }
+            }
+            _ => {
+                if depth < 2 {
+                    return Err("an operator lacks its operand".into());
+                }
+                depth -= 1;
+            }
+        }
+        max_depth = max_depth.max(depth);
+    }
+    // x ^ 2 → x·x.
+    let mut i = 0;
+    while i + 1 < code.len() {
+        if let (Instr::Num(v), Instr::Pow) = (code[i], code[i + 1]) {
+            if v == 2.0 {
+                code.splice(i..i + 2, [Instr::Square]);
+            }
+        }
+        i += 1;
+    }
+    if depth != 1 || max_depth > MAX_DEPTH {
+        return Err(format!(
+            "not one value (stack depth {depth}, at most {MAX_DEPTH} nested terms)"
+        ));
+    }
+    Ok(Program { code })
 }
 
 /// A token of the pre-check (position = byte offset, reported 1-based).
@@ -167,6 +532,26 @@ fn negated_power(tokens: &[(usize, Token)], k: usize) -> bool {
         && matches!(tokens.get(k + 2), Some((_, Token::Op('^'))))
 }
 
+/// The index of the `)` that closes the `(` at token `open` (or the end).
+fn closing_paren(tokens: &[(usize, Token)], open: usize) -> usize {
+    let mut depth = 0;
+    let mut j = open;
+    while let Some((_, t)) = tokens.get(j) {
+        match t {
+            Token::Op('(') => depth += 1,
+            Token::Op(')') => {
+                depth -= 1;
+                if depth == 0 {
+                    return j;
+                }
+            }
+            _ => {}
+        }
+        j += 1;
+    }
+    j
+}
+
 /// Whether the `^` at token `k` has an exponent that is itself raised to a
 /// power (`a^b^c`; exmex would read it as (a^b)^c).
 fn chained_power(tokens: &[(usize, Token)], k: usize) -> bool {
@@ -175,42 +560,10 @@ fn chained_power(tokens: &[(usize, Token)], k: usize) -> bool {
         j += 1;
     }
     match tokens.get(j) {
-        Some((_, Token::Op('('))) => {
-            let mut depth = 0;
-            while let Some((_, t)) = tokens.get(j) {
-                match t {
-                    Token::Op('(') => depth += 1,
-                    Token::Op(')') => {
-                        depth -= 1;
-                        if depth == 0 {
-                            break;
-                        }
-                    }
-                    _ => {}
-                }
-                j += 1;
-            }
-        }
+        Some((_, Token::Op('('))) => j = closing_paren(tokens, j),
         // A function call: its name, then the parenthesised argument list.
         Some((_, Token::Ident(_))) if matches!(tokens.get(j + 1), Some((_, Token::Op('(')))) => {
-            return chained_power(tokens, j) || {
-                let mut depth = 0;
-                let mut i = j + 1;
-                while let Some((_, t)) = tokens.get(i) {
-                    match t {
-                        Token::Op('(') => depth += 1,
-                        Token::Op(')') => {
-                            depth -= 1;
-                            if depth == 0 {
-                                break;
-                            }
-                        }
-                        _ => {}
-                    }
-                    i += 1;
-                }
-                matches!(tokens.get(i + 1), Some((_, Token::Op('^'))))
-            };
+            j = closing_paren(tokens, j + 1)
         }
         _ => {}
     }
@@ -294,13 +647,35 @@ fn compile(field: &str, src: &str, names: &[String]) -> Result<Compiled, String>
                 .ok_or_else(|| err(format!("unknown variable `{v}`")))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    if slots.len() > MAX_VARS {
-        return Err(err(format!("more than {MAX_VARS} variables")));
+    let program = lower(&tokens, names).map_err(err)?;
+    let tree = program.to_closure();
+    // The program must compute what exmex computes (at a few points with
+    // values of both signs and several magnitudes).
+    for trial in 0..5 {
+        let values: Vec<f64> = (0..names.len())
+            .map(|i| {
+                0.3 + 0.7 * ((trial * 5 + i * 3) % 7) as f64 / 7.0
+                    * if (i + trial) % 2 == 0 { 1.0 } else { -1.0 }
+            })
+            .collect();
+        let picked: Vec<f64> = slots.iter().map(|&i| values[i]).collect();
+        let reference = ex.eval(&picked).unwrap_or(f64::NAN);
+        let ours = tree(&values);
+        if ours.to_bits() != program.eval(&values).to_bits() && !ours.is_nan() {
+            return Err(err(
+                "internal: the closure tree and the program disagree".into()
+            ));
+        }
+        let agree = (ours - reference).abs() <= 1e-12 * (1.0 + reference.abs())
+            || (ours.is_nan() && reference.is_nan())
+            || ours == reference;
+        if !agree {
+            return Err(err(format!(
+                "internal: the lowered program gives {ours} where exmex gives {reference}"
+            )));
+        }
     }
-    Ok(Compiled::Expr {
-        ex: Box::new(ex),
-        slots,
-    })
+    Ok(Compiled::Tree(tree))
 }
 
 /// An expression plant, parsed and checked. Its state is the user's states
@@ -367,6 +742,12 @@ impl ExprPlant {
         if let Some((k, _)) = spec.parameters.iter().find(|(_, v)| !v.is_finite()) {
             return Err(format!("plant.parameters.{k}: expected a finite value"));
         }
+        if n + 2 + spec.parameters.len() > MAX_SLOTS {
+            return Err(format!(
+                "plant.states/parameters: at most {} states and parameters together",
+                MAX_SLOTS - 2
+            ));
+        }
         let mut names: Vec<String> = spec.states.clone();
         names.push("u".into());
         names.push("t".into());
@@ -404,7 +785,7 @@ impl ExprPlant {
     }
 
     /// The value slots: states, u, t, parameters.
-    fn values(&self, z: &[f64], u: f64, buf: &mut [f64; 64]) -> usize {
+    fn values(&self, z: &[f64], u: f64, buf: &mut [f64; MAX_SLOTS]) -> usize {
         let n = self.n;
         buf[..n].copy_from_slice(&z[..n]);
         buf[n] = u;
@@ -415,7 +796,7 @@ impl ExprPlant {
     }
 
     fn eval(&self, c: &Compiled, z: &[f64], u: f64) -> f64 {
-        let mut buf = [0.0; 64];
+        let mut buf = [0.0; MAX_SLOTS];
         let k = self.values(z, u, &mut buf);
         c.eval(&buf[..k])
     }
@@ -498,7 +879,7 @@ impl Plant for ExprPlant {
         self.rho
     }
     fn rhs(&self, z: &[f64], u: f64, dz: &mut [f64]) {
-        let mut buf = [0.0; 64];
+        let mut buf = [0.0; MAX_SLOTS];
         let k = self.values(z, u, &mut buf);
         for (i, (d, c)) in dz.iter_mut().zip(&self.rhs).enumerate() {
             *d = c.eval(&buf[..k]);
