@@ -8,6 +8,8 @@
 //!   poles at exp(−ω_o·T)) with u = (−ẑ_{ρ+1} + K·ẑ_{1..ρ})/b0. It shares the
 //!   ddfl excitation window: b0 = β̂ and the observer's initial state are
 //!   taken from the same data, so the comparison isolates the estimator.
+//!   [`Adrc::with_b0`] is its twin given a fixed b0 (e.g. the true β), the
+//!   usual ADRC practice, closed-loop from the first sample.
 
 use crate::controllers::{PhaseTag, SampledController, StepReport};
 use crate::plant::{Truth, MAX_PART};
@@ -44,7 +46,9 @@ impl SampledController for Oracle {
 pub struct Adrc {
     k: Vec<f64>,
     omega_o: f64,
-    ident: Box<dyn SampledController>,
+    /// The ddfl front end whose window gives b0 and the initial state;
+    /// `None` for the twin given a fixed b0.
+    ident: Option<Box<dyn SampledController>>,
     a: DMatrix<f64>,
     b: DVector<f64>,
     lc: DVector<f64>,
@@ -57,6 +61,23 @@ impl Adrc {
     /// ADRC with gains `k`, sample period `t`, observer bandwidth `omega_o`
     /// (rad/s), identifying b0 with `ident` (a ddfl controller).
     pub fn new(k: Vec<f64>, t: f64, omega_o: f64, ident: Box<dyn SampledController>) -> Self {
+        Self::build(k, t, omega_o, Some(ident), 0.0)
+    }
+
+    /// The "fair twin": ADRC given a fixed `b0` (e.g. the true β). It needs
+    /// no identification window: the loop closes at the first sample, with
+    /// the observer started at (y(0), 0, …, 0).
+    pub fn with_b0(k: Vec<f64>, t: f64, omega_o: f64, b0: f64) -> Self {
+        Self::build(k, t, omega_o, None, b0)
+    }
+
+    fn build(
+        k: Vec<f64>,
+        t: f64,
+        omega_o: f64,
+        ident: Option<Box<dyn SampledController>>,
+        b0: f64,
+    ) -> Self {
         let rho = k.len();
         let n = rho + 1;
         // The core's extended chain model (ρ is known here only at run time).
@@ -92,20 +113,31 @@ impl Adrc {
             b,
             lc,
             xbar: None,
-            b0: 0.0,
+            b0,
         }
     }
 }
 
 impl SampledController for Adrc {
     fn name(&self) -> String {
-        format!("ADRC (ESO, omega_o={} rad/s)", self.omega_o)
+        match self.ident {
+            Some(_) => format!("ADRC (ESO, omega_o={} rad/s)", self.omega_o),
+            None => format!("ADRC (ESO, omega_o={} rad/s, b0={})", self.omega_o, self.b0),
+        }
     }
     fn step(&mut self, y: Option<f64>, truth: &Truth) -> StepReport {
         let rho = self.k.len();
+        if self.xbar.is_none() && self.ident.is_none() {
+            let mut x = DVector::zeros(rho + 1);
+            x[0] = y.filter(|v| v.is_finite()).unwrap_or(0.0);
+            self.xbar = Some(x);
+        }
         let Some(xbar) = self.xbar.as_ref() else {
+            let Some(ident) = self.ident.as_mut() else {
+                return StepReport::default();
+            };
             // Identification window of the shared ddfl front end.
-            let rep = self.ident.step(y, truth);
+            let rep = ident.step(y, truth);
             if let (Some(PhaseTag::Running), Some(xi), Some(alpha), Some(b0)) =
                 (rep.phase, rep.xi_hat, rep.alpha_hat, rep.beta_hat)
             {
@@ -120,7 +152,7 @@ impl SampledController for Adrc {
             return rep;
         };
         let t0 = Instant::now();
-        let x = match y {
+        let x = match y.filter(|v| v.is_finite()) {
             Some(y) => xbar + &self.lc * (y - xbar[0]),
             None => xbar.clone(),
         };

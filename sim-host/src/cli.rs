@@ -200,6 +200,50 @@ fn run_scenario(file: &Path, out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The columns of `sweep.csv`, one row per (value, seed).
+pub const SWEEP_COLUMNS: [&str; 14] = [
+    "value",
+    "seed",
+    "beta_hat",
+    "beta_true",
+    "beta_rel_error",
+    "refused",
+    "diverged",
+    "xi_norm_max_last_third",
+    "chatter",
+    "u_abs_max",
+    "xi_norm_final",
+    "xi_error_median",
+    "alpha_error_median",
+    "beta_error_bound",
+];
+
+fn write_sweep_csv(path: &Path, runs: &[(f64, u64, crate::metrics::Metrics)]) -> Result<()> {
+    let mut w = csv::Writer::from_path(path)?;
+    w.write_record(SWEEP_COLUMNS)?;
+    let e = |x: f64| format!("{x:e}");
+    for (v, seed, m) in runs {
+        w.write_record([
+            e(*v),
+            seed.to_string(),
+            e(m.beta_hat),
+            e(m.beta_true),
+            e(((m.beta_hat - m.beta_true) / m.beta_true).abs()),
+            m.refused.to_string(),
+            m.diverged.to_string(),
+            e(m.xi_norm_max_last_third),
+            e(m.chatter),
+            e(m.u_abs_max),
+            e(m.xi_norm_final),
+            e(m.xi_error_median),
+            e(m.alpha_error_median),
+            e(m.beta_error_bound),
+        ])?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
 fn run_sweep(file: &Path, over: SweepParam, values: &[f64], seeds: u64, out: &Path) -> Result<()> {
     let base = load_scenario(file)?;
     if values.is_empty() || seeds == 0 {
@@ -220,7 +264,7 @@ fn run_sweep(file: &Path, over: SweepParam, values: &[f64], seeds: u64, out: &Pa
             }
             s.validate()
                 .map_err(|e| anyhow!("{}: with {over:?} = {v}: {e}", file.display()))?;
-            jobs.push((v, s));
+            jobs.push((v, seed, s));
         }
     }
     let stage = Staging::new(out)?;
@@ -228,41 +272,19 @@ fn run_sweep(file: &Path, over: SweepParam, values: &[f64], seeds: u64, out: &Pa
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}").expect("template"),
     );
-    let results: Vec<(f64, crate::metrics::Metrics)> = jobs
+    let runs: Vec<(f64, u64, crate::metrics::Metrics)> = jobs
         .par_iter()
-        .map(|(v, s)| {
-            let r = s.run_ddfl().map(|r| (*v, r.metrics));
+        .map(|(v, seed, s)| {
+            let r = s.run_ddfl().map(|r| (*v, *seed, r.metrics));
             bar.inc(1);
             r
         })
         .collect::<std::result::Result<_, String>>()
         .map_err(|e| anyhow!(e))?;
     bar.finish_and_clear();
-    let mut w = csv::Writer::from_path(stage.path("sweep.csv"))?;
-    w.write_record([
-        "value",
-        "beta_hat",
-        "xi_norm_final",
-        "xi_norm_max_last_third",
-        "xi_error_median",
-        "alpha_error_median",
-        "u_abs_max",
-    ])?;
-    for (v, m) in &results {
-        w.write_record(
-            [
-                v,
-                &m.beta_hat,
-                &m.xi_norm_final,
-                &m.xi_norm_max_last_third,
-                &m.xi_error_median,
-                &m.alpha_error_median,
-                &m.u_abs_max,
-            ]
-            .map(|x| format!("{x:e}")),
-        )?;
-    }
-    w.flush()?;
+    write_sweep_csv(&stage.path("sweep.csv"), &runs)?;
+    let results: Vec<(f64, crate::metrics::Metrics)> =
+        runs.into_iter().map(|(v, _, m)| (v, m)).collect();
     let med = |v: f64, f: fn(&crate::metrics::Metrics) -> f64| {
         crate::metrics::median(
             results

@@ -49,11 +49,21 @@ pub fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// The metrics of one run.
+/// The metrics of one run. A diverged run's state metrics are +∞ (not the
+/// maximum over the samples before it stopped).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Metrics {
+    /// The state or the input turned non-finite or left the divergence
+    /// bound (the run was stopped there).
+    pub diverged: bool,
+    /// The identification was refused.
+    pub refused: bool,
     /// β̂ (NaN without identification).
     pub beta_hat: f64,
+    /// The plant's β at the final state (NaN if the plant does not know it).
+    pub beta_true: f64,
+    /// RMS of u(k) − u(k−1) over the last third of the run.
+    pub chatter: f64,
     /// ‖ξ(t_end)‖.
     pub xi_norm_final: f64,
     /// max ‖ξ‖ over the last third of the run.
@@ -101,8 +111,19 @@ impl Metrics {
         let eta_norm = |i: usize| norm(&r[i].truth.eta[..n_eta]);
         let last_third = (2 * len) / 3;
         let last_half = len / 2;
+        let du: Vec<f64> = (last_third.max(1)..len)
+            .map(|i| r[i].rep.u - r[i - 1].rep.u)
+            .collect();
         let mut m = Metrics {
+            diverged: trace.diverged_at.is_some(),
+            refused: r.last().is_some_and(|x| x.rep.refusal.is_some()),
             beta_hat: r.last().and_then(|x| x.rep.beta_hat).unwrap_or(f64::NAN),
+            beta_true: r.last().map_or(f64::NAN, |x| x.truth.beta),
+            chatter: if du.is_empty() {
+                f64::NAN
+            } else {
+                (du.iter().map(|d| d * d).sum::<f64>() / du.len() as f64).sqrt()
+            },
             xi_norm_final: xi_norm(len - 1),
             xi_norm_max_last_third: (last_third..len).map(xi_norm).fold(0.0, f64::max),
             eta_norm_min_last_half: (last_half..len).map(eta_norm).fold(f64::INFINITY, f64::min),
@@ -142,6 +163,13 @@ impl Metrics {
                 xi_err.push(norm(&d));
                 alpha_err.push((ah - x.truth.alpha).abs());
             }
+        }
+        if m.diverged {
+            m.xi_norm_final = f64::INFINITY;
+            m.xi_norm_max_last_third = f64::INFINITY;
+            m.eta_norm_min_last_half = f64::INFINITY;
+            m.eta_norm_max_last_half = f64::INFINITY;
+            m.chatter = f64::INFINITY;
         }
         m.xi_error_median = median(xi_err);
         m.alpha_error_median = median(alpha_err);

@@ -116,7 +116,13 @@ pub struct LoopOptions {
     pub delay: f64,
     /// Injected measurement faults.
     pub injections: Vec<Injection>,
+    /// The run is stopped and reported as diverged when a state component
+    /// or the applied input leaves ±`divergence_bound` or turns non-finite.
+    pub divergence_bound: f64,
 }
+
+/// The default [`LoopOptions::divergence_bound`].
+pub const DIVERGENCE_BOUND: f64 = 1e6;
 
 impl LoopOptions {
     /// Noise-free, no delay, default substeps.
@@ -130,6 +136,7 @@ impl LoopOptions {
             quantization: None,
             delay: 0.0,
             injections: Vec::new(),
+            divergence_bound: DIVERGENCE_BOUND,
         }
     }
 }
@@ -162,6 +169,9 @@ pub struct Trace {
     pub records: Vec<Record>,
     /// Final plant state.
     pub z_final: Vec<f64>,
+    /// The time at which the state or the input turned non-finite or left
+    /// the divergence bound; the run stopped there.
+    pub diverged_at: Option<f64>,
 }
 
 /// Runs the loop for `round(duration/T) + 1` samples from state `z0`.
@@ -187,6 +197,7 @@ pub fn simulate(
     let mut records = Vec::with_capacity(samples);
     let mut stuck: Vec<Option<f64>> = vec![None; o.injections.len()];
     let mut u_prev = 0.0;
+    let mut diverged_at = None;
     for k in 0..samples {
         let t = k as f64 * o.t;
         let truth = plant.truth(&z);
@@ -235,6 +246,11 @@ pub fn simulate(
             break;
         }
         let u = rep.u;
+        let bounded = |v: f64| v.is_finite() && v.abs() <= o.divergence_bound;
+        if !(bounded(u) && z.iter().all(|v| bounded(*v))) {
+            diverged_at = Some(t);
+            break;
+        }
         if delay > 0.0 {
             rk_a.advance(plant, &mut z, u_prev, delay * o.t);
             rk_b.advance(plant, &mut z, u, (1.0 - delay) * o.t);
@@ -249,5 +265,6 @@ pub fn simulate(
         t: o.t,
         records,
         z_final: z,
+        diverged_at,
     }
 }

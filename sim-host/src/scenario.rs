@@ -33,6 +33,7 @@
 //! [baselines]
 //! oracle = true
 //! adrc_omega_o = 50.0
+//! adrc_b0 = 2.0             # optional: a second ADRC given this b0
 //! ```
 
 use crate::baselines::{Adrc, Oracle};
@@ -113,7 +114,7 @@ impl PlantSpec {
 }
 
 /// Loop options of a scenario.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
     /// RK4 substeps per period (default: steps ≤ 1 ms, ≥ 4).
@@ -134,6 +135,28 @@ pub struct SimulationSpec {
     /// Injected measurement faults.
     #[serde(default)]
     pub injections: Vec<Injection>,
+    /// A run whose state or input leaves ± this bound (or turns
+    /// non-finite) is stopped and reported as diverged. Default 1e6.
+    #[serde(default = "default_divergence_bound")]
+    pub divergence_bound: f64,
+}
+
+fn default_divergence_bound() -> f64 {
+    crate::sampled_loop::DIVERGENCE_BOUND
+}
+
+impl Default for SimulationSpec {
+    fn default() -> Self {
+        Self {
+            substeps: None,
+            noise_std: 0.0,
+            noise_seed: 0,
+            quantization: None,
+            delay: 0.0,
+            injections: Vec::new(),
+            divergence_bound: default_divergence_bound(),
+        }
+    }
 }
 
 /// Which baselines run beside ddfl.
@@ -146,6 +169,12 @@ pub struct BaselineSpec {
     /// ADRC observer bandwidth (rad/s); `None` = no ADRC.
     #[serde(default = "default_omega")]
     pub adrc_omega_o: Option<f64>,
+    /// A fixed b0 for a second ADRC, the "fair twin" given the input gain
+    /// (e.g. the true β): it closes the loop from the first sample, with no
+    /// identification window, beside the ADRC whose b0 comes from ddfl's
+    /// window. `None` = no twin.
+    #[serde(default)]
+    pub adrc_b0: Option<f64>,
 }
 
 fn yes() -> bool {
@@ -163,6 +192,7 @@ impl Default for BaselineSpec {
         Self {
             oracle: true,
             adrc_omega_o: default_omega(),
+            adrc_b0: None,
         }
     }
 }
@@ -199,16 +229,19 @@ pub enum Role {
     Oracle,
     /// ADRC (ESO) with b0 from ddfl's identification window.
     Adrc,
+    /// ADRC (ESO) with a fixed, given b0 (`baselines.adrc_b0`).
+    AdrcB0,
 }
 
 impl Role {
     /// The suffix of the role's output files: `""` for ddfl, `"_oracle"`,
-    /// `"_adrc"`.
+    /// `"_adrc"`, `"_adrc_b0"`.
     pub fn file_suffix(self) -> &'static str {
         match self {
             Self::Ddfl => "",
             Self::Oracle => "_oracle",
             Self::Adrc => "_adrc",
+            Self::AdrcB0 => "_adrc_b0",
         }
     }
 }
@@ -340,6 +373,19 @@ impl Scenario {
                 ));
             }
         }
+        if let Some(b0) = self.baselines.adrc_b0 {
+            if !(b0.is_finite() && b0 != 0.0) || self.baselines.adrc_omega_o.is_none() {
+                return Err(format!(
+                    "baselines.adrc_b0: expected a finite non-zero b0 (and adrc_omega_o set), got {b0}"
+                ));
+            }
+        }
+        if !(sim.divergence_bound > 0.0) {
+            return Err(format!(
+                "simulation.divergence_bound: expected a value > 0, got {}",
+                sim.divergence_bound
+            ));
+        }
         if let Some(w) = self.baselines.adrc_omega_o {
             if !(w.is_finite() && w > 0.0) {
                 return Err(format!(
@@ -364,6 +410,7 @@ impl Scenario {
             quantization: sim.quantization,
             delay: sim.delay,
             injections: sim.injections.clone(),
+            divergence_bound: sim.divergence_bound,
         }
     }
 
@@ -403,6 +450,10 @@ impl Scenario {
                 self.controller.build()?,
             );
             out.push(self.run_one(Role::Adrc, &mut adrc)?);
+            if let Some(b0) = self.baselines.adrc_b0 {
+                let mut twin = Adrc::with_b0(self.controller.gains(), self.controller.t(), w, b0);
+                out.push(self.run_one(Role::AdrcB0, &mut twin)?);
+            }
         }
         Ok(out)
     }
