@@ -7,28 +7,31 @@
 //! value (an f64's bits, or a 4-byte f32 with special values). Checks: no
 //! panic; every u finite and inside the limits; the rate limit holds.
 #![no_main]
-use ddfl_core::{Config, Controller, Gains, Limits, Real, Reference, SafeAction};
+use ddfl_core::{Controller, Gains, Real, Reference, Settings};
 use libfuzzer_sys::fuzz_target;
 
-fn run<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize>(sel: u8, data: &[u8]) {
+fn run<F: Real, const RHO: usize, const N: usize, const M: usize>(sel: u8, data: &[u8], l: u16) {
     let f = F::from_f64;
     let mut k = [f(0.0); RHO];
     for (i, x) in k.iter_mut().enumerate() {
         *x = f(-(2.0 + i as f64));
     }
-    let mut cfg = Config::<F, RHO>::new(f(0.01), k);
+    let mut cfg = Settings::new(f(0.01), &k);
+    cfg.l = Some(l);
     let limited = sel & 0x10 != 0;
     if limited {
-        cfg.limits = Limits { u_min: f(-5.0), u_max: f(5.0), rate: Some(f(200.0)), u_initial: f(0.0) };
+        cfg.u_min = f(-5.0);
+        cfg.u_max = f(5.0);
+        cfg.rate_limit = Some(f(200.0));
     }
     if sel & 0x20 != 0 {
-        cfg.safe = SafeAction::Fixed(f(0.5));
+        cfg.safe_u = Some(f(0.5));
     }
     if sel & 0x40 != 0 {
         cfg.y_min = f(-1e3);
         cfg.y_max = f(1e3);
     }
-    let mut c = Controller::<F, RHO, N, M, L>::new(cfg).expect("valid configuration");
+    let mut c = Controller::<F, RHO, N, M>::new(&cfg).expect("valid configuration");
     let mut u_prev = f(0.0);
     for rec in data.chunks_exact(9) {
         let flags = rec[0];
@@ -79,13 +82,13 @@ fn run<F: Real, const RHO: usize, const N: usize, const M: usize, const L: usize
 fuzz_target!(|data: &[u8]| {
     let Some((&sel, rest)) = data.split_first() else { return };
     match sel & 0x07 {
-        0 => run::<f64, 1, 2, 2, 4>(sel, rest),
-        1 => run::<f64, 2, 3, 3, 8>(sel, rest),
-        2 => run::<f64, 3, 4, 4, 8>(sel, rest),
-        3 => run::<f32, 1, 2, 2, 4>(sel, rest),
-        4 => run::<f32, 2, 3, 3, 8>(sel, rest),
-        5 => run::<f32, 3, 4, 4, 8>(sel, rest),
-        6 => run::<f64, 2, 3, 6, 8>(sel, rest),
-        _ => run::<f32, 2, 3, 6, 8>(sel, rest),
+        0 => run::<f64, 1, 2, 2>(sel, rest, 4),
+        1 => run::<f64, 2, 3, 3>(sel, rest, 8),
+        2 => run::<f64, 3, 4, 4>(sel, rest, 8),
+        3 => run::<f32, 1, 2, 2>(sel, rest, 4),
+        4 => run::<f32, 2, 3, 3>(sel, rest, 8),
+        5 => run::<f32, 3, 4, 4>(sel, rest, 8),
+        6 => run::<f64, 2, 3, 6>(sel, rest, 8),
+        _ => run::<f32, 2, 3, 6>(sel, rest, 8),
     }
 });
