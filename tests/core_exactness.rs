@@ -5,7 +5,8 @@
 //! Where the rounding comes from: O and 𝒵₀ have condition numbers that grow
 //! like T^{−ρ}, so a relative rounding ε of y becomes ≈ ε·|y|·2^{ρ+1}·ρ!/
 //! (T^ρ·|β|·σ_u) in β̂ and ≈ ε·|y|·‖P_α‖ in α̂ — whatever the formulation.
-//! The bounds below are the issue's; each run also checks that the true
+//! The bounds below are the accuracy targets (f64: 1e-10 for ρ ≤ 2, 1e-8
+//! for ρ = 3, 1e-6 for ρ = 4; f32: 1e-4); each run also checks that the true
 //! error is inside the certificate's first-order `error_bound`.
 mod common;
 use common::*;

@@ -1,4 +1,4 @@
-//! Issue 3: the claims of the paper's Theorem 1, Discussion and simulation
+//! The claims of the paper's Theorem 1, Discussion and simulation
 //! section, pinned on the simulator. Tolerances come from the math:
 //! Theorem 1 gives ‖ξ‖ = O(√T·‖η‖) when α depends on η and ξ → 0 when it
 //! does not; Proposition 1 gives e_β = O(T) (a floor where β is not

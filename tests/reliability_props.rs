@@ -1,4 +1,4 @@
-//! Issue 5: arbitrary measurement streams — NaN, ±∞, subnormals, ±1e30,
+//! Arbitrary measurement streams — NaN, ±∞, subnormals, ±1e30,
 //! long runs of bad or missed samples between good ones — never make the
 //! controller panic or emit a non-finite, out-of-limit or rate-violating u;
 //! `reset` replays bit-identically; and after the stream, a restarted

@@ -1,4 +1,4 @@
-//! Issue 5, in closed loop on the paper's case 1: injected sensor faults and
+//! In closed loop on the paper's case 1: injected sensor faults and
 //! actuator saturation keep the loop bounded and finite, and once a fault is
 //! over the loop returns to the nominal trajectory; f32 either agrees with
 //! f64 within its certificate's bound or refuses.

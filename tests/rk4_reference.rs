@@ -1,4 +1,4 @@
-//! Issue 3: the fixed-substep RK4 of the simulator against an adaptive
+//! The fixed-substep RK4 of the simulator against an adaptive
 //! 8th-order Dormand–Prince solver (ode_solvers' Dop853, rtol = atol =
 //! 1e-13, integrated on local time [0, T] per sample), over the paper's 15 s
 //! closed-loop run: the state error stays below 1e-8. RK4's global error is

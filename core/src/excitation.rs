@@ -383,6 +383,16 @@ impl<F: Real> ExcitationSource<F> {
 mod tests {
     use super::*;
 
+    /// SplitMix64 is Vigna's reference generator: from seed 0 its first
+    /// outputs are the published test values.
+    #[test]
+    fn splitmix64_matches_the_reference_sequence() {
+        let mut r = SplitMix64::new(0);
+        assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+        assert_eq!(r.next_u64(), 0x06C4_5D18_8009_454F);
+    }
+
     #[test]
     fn gaussian_is_standard_normal_and_reproducible() {
         let shape = Excitation::Gaussian {

@@ -525,3 +525,65 @@ impl<F: Real, const N: usize> Identification<F, N> {
         [F::from_u32((2 * N) as u32) * fi, w2 * da_f2 * self.ss_res]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Data generated exactly by the differenced model of ρ = 1 (N = 2):
+    /// y(j) − 2y(j−1) + y(j−2) = θ_u0·u(j−2) + θ_u1·u(j−1), i.e. the true
+    /// y-coefficients are 0 and the u-coefficients are known. The streamed
+    /// square-root-free factor must return them to rounding, with a zero
+    /// residual and full rank.
+    #[test]
+    fn streamed_factor_solves_the_least_squares_problem_exactly() {
+        let (c0, c1) = (0.3, 0.7);
+        let mut ident = Identification::<f64, 2>::new();
+        let mut rng = crate::excitation::SplitMix64::new(3);
+        let mut us = [0.0f64; 40];
+        for u in us.iter_mut() {
+            *u = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        }
+        let mut ys = [0.0f64; 40];
+        ys[1] = 0.1;
+        for j in 2..40 {
+            ys[j] = 2.0 * ys[j - 1] - ys[j - 2] + c0 * us[j - 2] + c1 * us[j - 1];
+        }
+        for j in 0..40 {
+            let inputs = if j >= 2 {
+                [us[j - 2], us[j - 1]]
+            } else {
+                [0.0; 2]
+            };
+            ident.push(Some(ys[j]), &inputs, j >= 2);
+        }
+        // Rows need y(j−2) … y(j) and the inputs: j = 2 … 39.
+        assert_eq!(ident.rows(), 38);
+        let acc = Acceptance {
+            rank_tolerance: 1e-9,
+            max_error_bound: 0.05,
+            y_resolution: 0.0,
+            beta_min: 1e-6,
+            beta_sign: None,
+            max_excitation_samples: 1000,
+        };
+        let mut cert = Certificate::empty();
+        // inv_gamma0 = 1: β̂ is the coefficient of u(j−1) itself.
+        assert_eq!(ident.certify(1.0, &acc, &mut cert), None);
+        assert_eq!((cert.rank, cert.columns, cert.rows), (4, 4, 38));
+        assert!((cert.beta_hat - c1).abs() < 1e-12, "{}", cert.beta_hat);
+        assert!(cert.residual_relative < 1e-12 && cert.condition.is_finite());
+    }
+
+    #[test]
+    fn a_missing_output_drops_the_rows_that_would_contain_it() {
+        let mut ident = Identification::<f64, 2>::new();
+        for j in 0..10 {
+            let y = if j == 5 { None } else { Some(j as f64) };
+            ident.push(y, &[1.0, -1.0], true);
+        }
+        // Without the gap: rows at j = 2 … 9 (8); the gap at 5 drops j = 5,
+        // 6, 7 (each needs y(j−2) … y(j)).
+        assert_eq!(ident.rows(), 5);
+    }
+}

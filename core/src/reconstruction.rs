@@ -219,3 +219,28 @@ impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
         x
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn window_shifts_newest_first_and_counts_valid_outputs() {
+        let mut w = Window::<f64, 3>::new(0.5);
+        assert_eq!((w.u, w.valid_run, w.inputs), ([0.5; 3], 0, 0));
+        w.push(Some(1.0), 10.0);
+        w.push(Some(2.0), 20.0);
+        assert_eq!(
+            (w.y, w.u, w.valid_run),
+            ([2.0, 1.0, 0.0], [20.0, 10.0, 0.5], 2)
+        );
+        // A rejected sample repeats the head and restarts the valid run.
+        w.push(None, 30.0);
+        assert_eq!(
+            (w.y, w.u, w.valid_run, w.inputs),
+            ([2.0, 2.0, 1.0], [30.0, 20.0, 10.0], 0, 3)
+        );
+        assert_eq!(w.inputs_oldest_first::<2>(), [20.0, 30.0]);
+        assert_eq!(w.inputs_oldest_first::<3>(), [10.0, 20.0, 30.0]);
+    }
+}
