@@ -4,8 +4,8 @@
 //! the controller's state ([`crate::controller`]).
 
 use crate::{
-    Acceptance, ConfigError, Excitation, Gains, Limits, Model, Real, Reference, SafeAction,
-    Settings,
+    Acceptance, ConfigError, Excitation, Gains, Limits, Mode, Model, Real, Reference, SafeAction,
+    Settings, Sign,
 };
 
 /// The validated, immutable configuration of a controller of relative
@@ -25,6 +25,9 @@ pub struct Config<F, const RHO: usize, const N: usize, const M: usize> {
     pub(crate) excitation: Excitation<F>,
     pub(crate) seed: u64,
     pub(crate) acceptance: Acceptance<F>,
+    /// Robust mode: the conservative β of the prior used when a window is
+    /// refused (sign·β_max); `None` in paper mode.
+    pub(crate) beta_prior: Option<F>,
     /// Identification columns l.
     pub(crate) l: u16,
     /// rate·T, or +∞.
@@ -39,7 +42,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
     /// Checks `settings` as a whole and builds the model. The error names
     /// the first offending group, in this order: sample period, gains,
     /// reference, columns l, actuator limits, output bounds, safe output,
-    /// excitation, β_min, acceptance thresholds, model. Never panics.
+    /// excitation, β_min, prior (β_max, robust mode's sign), acceptance
+    /// thresholds, model. Never panics.
     pub fn new(s: &Settings<F>) -> Result<Self, ConfigError> {
         let t = s.sample_period;
         if !(t.is_finite() && t > F::zero()) {
@@ -94,6 +98,18 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
         if !(s.beta_min.is_finite() && s.beta_min > F::zero()) {
             return Err(ConfigError::BetaMin);
         }
+        let beta_max = s.beta_max.unwrap_or(F::infinity());
+        if s.beta_max
+            .is_some_and(|b| !(b.is_finite() && b > s.beta_min))
+        {
+            return Err(ConfigError::Prior);
+        }
+        let beta_prior = match (s.mode, s.beta_sign, s.beta_max) {
+            (Mode::Paper, _, _) => None,
+            (Mode::Robust, Some(Sign::Positive), Some(b)) => Some(b),
+            (Mode::Robust, Some(Sign::Negative), Some(b)) => Some(-b),
+            (Mode::Robust, _, _) => return Err(ConfigError::Prior),
+        };
         let acceptance = Acceptance {
             rank_tolerance: s
                 .rank_tolerance
@@ -101,6 +117,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
             max_error_bound: s.max_error_bound,
             y_resolution: s.y_resolution,
             beta_min: s.beta_min,
+            beta_max,
+            require_sign: s.mode == Mode::Robust,
             beta_sign: s.beta_sign,
             max_excitation_samples: s.max_excitation_samples,
         };
@@ -121,6 +139,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
             excitation: s.excitation,
             seed: s.seed,
             acceptance,
+            beta_prior,
             // `l` ≤ MAX_COLUMNS < 2^16, checked above.
             l: l as u16,
             rate_step,

@@ -57,6 +57,9 @@ pub struct Diagnostics {
     pub anomaly_latched: bool,
     /// Samples whose u was clipped by the limits or the rate limit.
     pub saturated: u32,
+    /// Robust mode: the last window was refused (the certificate says why)
+    /// and the loop runs on the conservative prior β̂ = sign·β_max.
+    pub beta_from_prior: bool,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -475,12 +478,18 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         };
         let cert = self.state.certificate.insert(Certificate::empty());
         let refusal = ident.certify(self.config.model.inv_gamma0, &self.config.acceptance, cert);
-        match refusal {
-            Some(r) => {
+        self.state.diagnostics.beta_from_prior = false;
+        match (refusal, self.config.beta_prior) {
+            (None, _) => Some(cert.beta_hat),
+            // Robust mode never holds an open loop: the conservative prior.
+            (Some(_), Some(prior)) => {
+                self.state.diagnostics.beta_from_prior = true;
+                Some(prior)
+            }
+            (Some(r), None) => {
                 self.state.stage = Stage::Refused(r);
                 None
             }
-            None => Some(cert.beta_hat),
         }
     }
 

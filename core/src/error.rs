@@ -38,6 +38,9 @@ pub enum ConfigError {
     /// The number of identification columns l is outside
     /// 2ρ + 2 ..= [`crate::MAX_COLUMNS`].
     Columns,
+    /// The prior on β is inconsistent: `beta_max` not finite or not above
+    /// `beta_min`, or robust mode without a declared sign or a `beta_max`.
+    Prior,
     /// The estimator's pseudo-inverse (OᵀO)⁻¹Oᵀ could not be formed (a
     /// vanishing pivot of the Vandermonde factor; not reachable for
     /// m ≥ ρ + 1, reported rather than assumed).
@@ -59,6 +62,7 @@ impl fmt::Display for ConfigError {
             Self::Acceptance => "identification thresholds must be finite and > 0 (rank tolerance < 1, timeout >= l + rho + 2)",
             Self::Columns => "identification columns l must be in 2 rho + 2 ..= 60000",
             Self::Model => "the estimator's pseudo-inverse could not be formed",
+            Self::Prior => "the prior needs beta_min < beta_max (finite); robust mode needs beta_sign and beta_max",
         })
     }
 }
@@ -90,6 +94,11 @@ pub enum Refusal {
     /// Too many rejected samples: the window did not complete within the
     /// configured number of excitation samples.
     ExcitationTimeout,
+    /// The window does not fix the sign of β: |β̂| is within 4 statistical
+    /// standard errors of 0 ([`crate::Certificate::beta_std_error`]).
+    SignUncertain,
+    /// |β̂| is above the prior's `beta_max`.
+    OutsidePrior,
 }
 
 impl fmt::Display for Refusal {
@@ -104,6 +113,8 @@ impl fmt::Display for Refusal {
             Self::BetaTooSmall => f.write_str("identified |beta| below beta_min"),
             Self::SignMismatch => f.write_str("identified beta has the wrong sign"),
             Self::ExcitationTimeout => f.write_str("excitation window did not complete (too many rejected samples)"),
+            Self::SignUncertain => f.write_str("the data do not fix the sign of beta (|beta_hat| within 4 standard errors of 0)"),
+            Self::OutsidePrior => f.write_str("identified |beta| above beta_max"),
         }
     }
 }

@@ -45,12 +45,20 @@ pub(crate) struct Acceptance<F> {
     pub(crate) y_resolution: F,
     /// Refuse when |β̂| < `beta_min` (> 0). Default `1e-6`.
     pub(crate) beta_min: F,
+    /// Refuse when |β̂| > `beta_max` (+∞: no bound).
+    pub(crate) beta_max: F,
+    /// Robust mode: also refuse a window that does not fix the sign.
+    pub(crate) require_sign: bool,
     /// The sign of β if known: refuse a β̂ of the other sign.
     pub(crate) beta_sign: Option<Sign>,
     /// Refuse with [`Refusal::ExcitationTimeout`] when the window has not
     /// completed after this many samples (bad samples drop rows).
     pub(crate) max_excitation_samples: u32,
 }
+
+/// How many statistical standard errors |β̂| must exceed in robust mode
+/// for the window to fix the sign of β (a normal tail of 3e-5).
+pub(crate) const SIGN_STANDARD_ERRORS: f64 = 4.0;
 
 impl<F: Real> Acceptance<F> {
     /// Checks the thresholds; `min_samples` = l + ρ + 2, the shortest
@@ -98,9 +106,39 @@ pub struct Certificate<F> {
     pub error_bound: F,
     /// The identified β̂ (NaN when rank deficient).
     pub beta_hat: F,
+    /// Estimated noise variance of the regression target ∇^{ρ+1}y:
+    /// Σ residual² / (l − 2ρ − 2) (∞ when l = 2ρ + 2 leaves no degree of
+    /// freedom); see [`Certificate::noise_rms`].
+    pub noise_variance: F,
+    /// The statistical variance of β̂; see [`Certificate::beta_std_error`].
+    /// (Variances are stored so that the hand-over takes no extra square
+    /// root; the sign test compares squares.)
+    pub beta_variance: F,
 }
 
 impl<F: Real> Certificate<F> {
+    /// Estimated noise level of the regression target ∇^{ρ+1}y, in the
+    /// units of y: √(Σ residual² / (l − 2ρ − 2)). Measurement noise σ on y
+    /// appears here as σ·√C(2ρ+2, ρ+1) (√20 at ρ = 2), plus the model's
+    /// O(T^{ρ+1}) mismatch.
+    pub fn noise_rms(&self) -> F {
+        self.noise_variance.root()
+    }
+
+    /// The statistical standard error of β̂: √`noise_variance`/R_ll·ρ!/T^ρ,
+    /// the square root of the last diagonal entry of σ̂²(𝒵₀ᵀ𝒵₀)⁻¹ of the
+    /// differenced regression. Its meaning: with independent, zero-mean
+    /// residuals of equal variance, β̂ − β is approximately normal with this
+    /// standard deviation. It does not include the errors-in-variables bias
+    /// that noise in the lagged outputs adds (it shrinks β̂ toward 0), nor
+    /// the paper's O(T) model error; robust mode's sign test at 4 standard
+    /// errors leaves room for the former. Checked against the truth by
+    /// `tests/robust_certificate.rs` (2-standard-error coverage 0.925 over
+    /// 200 seeds).
+    pub fn beta_std_error(&self) -> F {
+        self.beta_variance.root()
+    }
+
     /// Nothing certified yet (overwritten when the window completes).
     pub(crate) fn empty() -> Self {
         Self {
@@ -112,6 +150,8 @@ impl<F: Real> Certificate<F> {
             residual_relative: F::infinity(),
             error_bound: F::infinity(),
             beta_hat: F::nan(),
+            noise_variance: F::infinity(),
+            beta_variance: F::infinity(),
         }
     }
 }
@@ -360,8 +400,15 @@ impl<F: Real, const N: usize> Identification<F, N> {
             Some(Refusal::NotFinite)
         } else if error_bound > acc.max_error_bound {
             Some(Refusal::IllConditioned)
+        } else if acc.require_sign
+            && !(beta_hat * beta_hat
+                > F::from_f64(SIGN_STANDARD_ERRORS * SIGN_STANDARD_ERRORS) * cert.beta_variance)
+        {
+            Some(Refusal::SignUncertain)
         } else if beta_hat.fabs() < acc.beta_min {
             Some(Refusal::BetaTooSmall)
+        } else if beta_hat.fabs() > acc.beta_max {
+            Some(Refusal::OutsidePrior)
         } else {
             match acc.beta_sign {
                 Some(Sign::Positive) if beta_hat < F::zero() => Some(Refusal::SignMismatch),
@@ -401,6 +448,8 @@ impl<F: Real, const N: usize> Identification<F, N> {
             },
             error_bound: F::infinity(),
             beta_hat: F::nan(),
+            noise_variance: F::infinity(),
+            beta_variance: F::infinity(),
         };
     }
 
@@ -424,6 +473,16 @@ impl<F: Real, const N: usize> Identification<F, N> {
             norms[1][c] = nb;
         }
         let d_last = self.r22[N - 1][N - 1];
+        // Residual variance per degree of freedom (l − 2ρ − 2 of them; none
+        // in a square regression, where the noise cannot be estimated).
+        let dof = u32::from(self.rows).saturating_sub((2 * N) as u32);
+        let var = if dof > 0 {
+            self.ss_res / F::from_u32(dof)
+        } else {
+            F::infinity()
+        };
+        cert.noise_variance = var;
+        cert.beta_variance = var / d_last * *inv_gamma0 * *inv_gamma0;
         let mut sc = [
             F::from_u32(u32::from(self.rows.max(1))),
             self.target_ss(),
@@ -564,6 +623,8 @@ mod tests {
             max_error_bound: 0.05,
             y_resolution: 0.0,
             beta_min: 1e-6,
+            beta_max: f64::INFINITY,
+            require_sign: true,
             beta_sign: None,
             max_excitation_samples: 1000,
         };
@@ -573,6 +634,8 @@ mod tests {
         assert_eq!((cert.rank, cert.columns, cert.rows), (4, 4, 38));
         assert!((cert.beta_hat - c1).abs() < 1e-12, "{}", cert.beta_hat);
         assert!(cert.residual_relative < 1e-12 && cert.condition.is_finite());
+        // Exact data: no noise, so the sign is certain.
+        assert!(cert.noise_rms() < 1e-13 && cert.beta_std_error() < 1e-12);
     }
 
     #[test]

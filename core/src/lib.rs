@@ -79,7 +79,7 @@ pub use identification::Certificate;
 pub use law::{Gains, Reference};
 pub use model::{chain_a_bar, chain_b_bar, Model};
 pub use real::Real;
-pub use settings::{GainList, ReferenceList, Settings, Sign, MAX_RHO};
+pub use settings::{GainList, Mode, ReferenceList, Settings, Sign, MAX_RHO};
 pub use shapes::{shape_supported, ShapeTable, SHAPES};
 pub use shared::Shared;
 

@@ -29,6 +29,28 @@ pub enum Sign {
     Negative,
 }
 
+/// Which method runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
+pub enum Mode {
+    /// The paper's method as published: a window is accepted on the
+    /// rounding certificate alone; a refusal holds the safe action.
+    #[default]
+    Paper,
+    /// Noise-aware acceptance: the window must fix the sign of β
+    /// statistically (|β̂| > 4 standard errors, estimated from the
+    /// regression residual), agree with the declared sign and lie inside
+    /// the prior `[beta_min, beta_max]`. Otherwise — any refusal — the loop
+    /// closes with the conservative prior β̂ = sign·`beta_max` (over-estimating
+    /// β is the safe side: the lumped α̂ absorbs the rest), instead of holding
+    /// an open loop. Needs `beta_sign` and a finite `beta_max`.
+    Robust,
+}
+
 /// Every user-facing parameter of the controller, as plain data.
 ///
 /// `Settings::new(T, &K)` gives the paper's defaults; change fields, then
@@ -107,12 +129,20 @@ pub struct Settings<F> {
     /// Seed of the excitation (reproducible).
     #[cfg_attr(feature = "serde", serde(default = "one_u64"))]
     pub seed: u64,
+    /// The method: `"paper"` (default) or `"robust"` (see [`Mode`]).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub mode: Mode,
     /// The sign of β if known: a β̂ of the other sign is refused.
     #[cfg_attr(feature = "serde", serde(default))]
     pub beta_sign: Option<Sign>,
     /// Refuse when |β̂| < `beta_min` (> 0). Default `1e-6`.
     #[cfg_attr(feature = "serde", serde(default = "default_beta_min"))]
     pub beta_min: F,
+    /// Refuse when |β̂| > `beta_max` (the prior's upper bound, `> beta_min`);
+    /// `None`: no upper bound. Required by [`Mode::Robust`], whose
+    /// conservative start it is.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub beta_max: Option<F>,
     /// Resolution of the measurement y (e.g. one ADC step) used in the
     /// certificate's rounding term; `0`: only the scalar type's rounding.
     #[cfg_attr(feature = "serde", serde(default = "zero"))]
@@ -180,8 +210,10 @@ impl<F: Real> Settings<F> {
             safe_u: None,
             excitation: Excitation::paper(),
             seed: 1,
+            mode: Mode::Paper,
             beta_sign: None,
             beta_min: default_beta_min(),
+            beta_max: None,
             y_resolution: F::zero(),
             max_error_bound: default_max_error_bound(),
             rank_tolerance: None,
@@ -216,8 +248,10 @@ impl<F: Real> Settings<F> {
             safe_u: self.safe_u.map(c),
             excitation: self.excitation.to_scalar(),
             seed: self.seed,
+            mode: self.mode,
             beta_sign: self.beta_sign,
             beta_min: c(self.beta_min),
+            beta_max: self.beta_max.map(c),
             y_resolution: c(self.y_resolution),
             max_error_bound: c(self.max_error_bound),
             rank_tolerance: self.rank_tolerance.map(c),

@@ -18,15 +18,17 @@ static int failures = 0;
     } while (0)
 
 static void layout(void) {
-    const size_t c[16] = {
+    const size_t c[20] = {
         sizeof(ddfl_config_f32), offsetof(ddfl_config_f32, seed), offsetof(ddfl_config_f32, max_excitation_samples),
-        offsetof(ddfl_config_f32, l), offsetof(ddfl_config_f32, rank_tolerance),
+        offsetof(ddfl_config_f32, l), offsetof(ddfl_config_f32, rank_tolerance), offsetof(ddfl_config_f32, beta_max),
         sizeof(ddfl_config_f64), offsetof(ddfl_config_f64, seed), offsetof(ddfl_config_f64, max_excitation_samples),
-        offsetof(ddfl_config_f64, l), offsetof(ddfl_config_f64, rank_tolerance),
+        offsetof(ddfl_config_f64, l), offsetof(ddfl_config_f64, rank_tolerance), offsetof(ddfl_config_f64, beta_max),
         sizeof(ddfl_status_f32), offsetof(ddfl_status_f32, beta_hat), offsetof(ddfl_status_f32, anomaly_latched),
+        offsetof(ddfl_status_f32, beta_from_prior),
         sizeof(ddfl_status_f64), offsetof(ddfl_status_f64, beta_hat), offsetof(ddfl_status_f64, anomaly_latched),
+        offsetof(ddfl_status_f64, beta_from_prior),
     };
-    for (uint32_t i = 0; i < 16; i++)
+    for (uint32_t i = 0; i < 20; i++)
         CHECK(c[i] == ddfl_abi_layout(i), "layout entry %u: C %zu, Rust %zu", i, c[i], ddfl_abi_layout(i));
     CHECK(ddfl_f32_r1_size() <= sizeof(ddfl_f32_r1), "f32_r1 storage");
     CHECK(ddfl_f32_r2_size() <= sizeof(ddfl_f32_r2), "f32_r2 storage");
@@ -73,6 +75,12 @@ static void errors(void) {
     bad = cfg;
     bad.l = 70000;
     CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_FIELD, "l = 70000");
+    bad = cfg;
+    bad.mode = 1; /* robust without beta_sign and beta_max */
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_PRIOR, "robust without a prior");
+    bad.beta_sign = 1;
+    bad.beta_max = 20.0f;
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_OK, "robust with a prior");
 }
 
 /* x1' = x2, x2' = -sin(x1) + 0.5 + 2 u, integrated by 50 Euler substeps. */

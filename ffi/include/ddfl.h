@@ -34,7 +34,7 @@ extern "C" {
 #define DDFL_E_NULL (-1)            /* a pointer argument was NULL */
 #define DDFL_E_ALIGN (-2)           /* storage not 8-byte aligned */
 #define DDFL_E_UNINIT (-3)          /* storage not initialized by ddfl_*_init */
-#define DDFL_E_FIELD (-4)           /* safe_mode, excitation_kind or beta_sign out of range */
+#define DDFL_E_FIELD (-4)           /* safe_mode, excitation_kind, beta_sign or mode out of range; l or prbs_hold too large */
 #define DDFL_E_SAMPLE_PERIOD (-10)  /* T not finite/positive or too small */
 #define DDFL_E_GAINS (-11)          /* a gain is not finite */
 #define DDFL_E_POLES (-12)
@@ -47,6 +47,7 @@ extern "C" {
 #define DDFL_E_ACCEPTANCE (-19)     /* max_error_bound, timeout ... invalid */
 #define DDFL_E_COLUMNS (-20)        /* l outside 2 rho + 2 ..= 60000 */
 #define DDFL_E_MODEL (-21)          /* the estimator could not be formed */
+#define DDFL_E_PRIOR (-22)          /* beta_max <= beta_min, or robust mode without beta_sign/beta_max */
 
 /* Phases (ddfl_status_*.phase). */
 #define DDFL_PHASE_EXCITING 0
@@ -77,7 +78,9 @@ extern "C" {
     uint32_t max_excitation_samples; /* excitation timeout, >= l + rho + 2 */  \
     uint32_t l;           /* identification columns; 0: 2 (2 rho + 2) */      \
     F y_resolution;       /* resolution of y for the certificate; 0: none */   \
-    F rank_tolerance;     /* certificate rank tolerance; <= 0: default */
+    F rank_tolerance;     /* certificate rank tolerance; <= 0: default */    \
+    int32_t mode;         /* 0: the paper's method, 1: robust */              \
+    F beta_max;           /* prior upper bound on |beta|; <= 0: none */
 
 typedef struct ddfl_config_f32 { DDFL_CONFIG_FIELDS(float) } ddfl_config_f32;
 typedef struct ddfl_config_f64 { DDFL_CONFIG_FIELDS(double) } ddfl_config_f64;
@@ -87,14 +90,16 @@ typedef struct ddfl_config_f64 { DDFL_CONFIG_FIELDS(double) } ddfl_config_f64;
     F u;                  /* applied input */                                  \
     int32_t phase;        /* DDFL_PHASE_* */                                   \
     int32_t refusal;      /* 0 none, 1 rank, 2 ill-conditioned, 3 not finite,  \
-                             4 |beta| too small, 5 sign, 6 timeout */          \
+                             4 |beta| too small, 5 sign, 6 timeout,            \
+                             7 sign uncertain, 8 above beta_max */             \
     int32_t fault;        /* 0 none, 1 non-finite, 2 implausible, 3 missed, 4 anomaly */ \
     int32_t has_estimate; /* 1: xi_hat, alpha_hat valid */                     \
     F xi_hat[3];                                                               \
     F alpha_hat;                                                               \
     F beta_hat;           /* NaN until identified */                           \
     uint32_t rejected, missed, anomalies, saturated;                           \
-    int32_t anomaly_latched;
+    int32_t anomaly_latched;                                                   \
+    int32_t beta_from_prior; /* robust: window refused, running on sign*beta_max */
 
 typedef struct ddfl_status_f32 { DDFL_STATUS_FIELDS(float) } ddfl_status_f32;
 typedef struct ddfl_status_f64 { DDFL_STATUS_FIELDS(double) } ddfl_status_f64;
@@ -120,12 +125,12 @@ int32_t ddfl_f64_config_default(ddfl_config_f64 *cfg, double sample_period);
     int32_t NAME##_set_reference(NAME *c, const F *ref);   /* rho + 1 values */ \
     int32_t NAME##_restart_excitation(NAME *c);
 
-#define DDFL_F32_R1_SIZE 392
-#define DDFL_F32_R2_SIZE 536
-#define DDFL_F32_R3_SIZE 704
-#define DDFL_F64_R1_SIZE 720
-#define DDFL_F64_R2_SIZE 992
-#define DDFL_F64_R3_SIZE 1344
+#define DDFL_F32_R1_SIZE 408
+#define DDFL_F32_R2_SIZE 552
+#define DDFL_F32_R3_SIZE 720
+#define DDFL_F64_R1_SIZE 752
+#define DDFL_F64_R2_SIZE 1024
+#define DDFL_F64_R3_SIZE 1376
 
 DDFL_VARIANT(ddfl_f32_r1, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R1_SIZE)
 DDFL_VARIANT(ddfl_f32_r2, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R2_SIZE)
@@ -136,8 +141,8 @@ DDFL_VARIANT(ddfl_f64_r3, double, ddfl_config_f64, ddfl_status_f64, DDFL_F64_R3_
 
 /* Layout self-check: sizes and offsets of the structs above as Rust lays
  * them out (index order: config_f32 size, .seed, .max_excitation_samples,
- * .l, .rank_tolerance; config_f64 ...; status_f32 size, .beta_hat,
- * .anomaly_latched; status_f64 ...). */
+ * .l, .rank_tolerance, .beta_max; config_f64 ...; status_f32 size,
+ * .beta_hat, .anomaly_latched, .beta_from_prior; status_f64 ...). */
 size_t ddfl_abi_layout(uint32_t index);
 
 #ifdef __cplusplus

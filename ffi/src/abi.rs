@@ -2,8 +2,8 @@
 
 use core::mem::{align_of, size_of};
 use ddfl_core::{
-    shape_supported, ConfigError, Controller, Excitation, Gains, Output, Phase, Real, Reference,
-    Refusal, SampleFault, Settings, Sign,
+    shape_supported, ConfigError, Controller, Excitation, Gains, Mode, Output, Phase, Real,
+    Reference, Refusal, SampleFault, Settings, Sign,
 };
 
 /// Success.
@@ -18,7 +18,7 @@ pub const DDFL_E_UNINIT: i32 = -3;
 /// beta_sign) has an unknown value.
 pub const DDFL_E_FIELD: i32 = -4;
 
-/// The error code of a configuration error (−10 … −21).
+/// The error code of a configuration error (−10 … −22).
 pub fn config_error_code(e: ConfigError) -> i32 {
     -10 - match e {
         ConfigError::SamplePeriod => 0,
@@ -33,6 +33,7 @@ pub fn config_error_code(e: ConfigError) -> i32 {
         ConfigError::Acceptance => 9,
         ConfigError::Columns => 10,
         ConfigError::Model => 11,
+        ConfigError::Prior => 12,
     }
 }
 
@@ -91,6 +92,11 @@ pub struct DdflConfig<F> {
     pub y_resolution: F,
     /// Rank tolerance of the certificate (≤ 0: the core's default).
     pub rank_tolerance: F,
+    /// 0: the paper's method; 1: robust (noise-aware acceptance with the
+    /// conservative prior; needs beta_sign and beta_max).
+    pub mode: i32,
+    /// The prior's upper bound on |β| (≤ 0: none).
+    pub beta_max: F,
 }
 
 /// `ddfl_status_f32` / `ddfl_status_f64`: the latest sample's result.
@@ -102,7 +108,8 @@ pub struct DdflStatus<F> {
     /// 0 exciting, 1 running, 2 recovering, 3 refused.
     pub phase: i32,
     /// 0 none, 1 rank deficient, 2 ill-conditioned, 3 not finite, 4 |β̂| too
-    /// small, 5 wrong sign, 6 excitation timeout.
+    /// small, 5 wrong sign, 6 excitation timeout, 7 sign uncertain, 8 above
+    /// beta_max.
     pub refusal: i32,
     /// Fault of the latest sample: 0 none, 1 non-finite, 2 implausible,
     /// 3 missed, 4 anomaly.
@@ -125,6 +132,9 @@ pub struct DdflStatus<F> {
     pub saturated: u32,
     /// 1 if an anomaly has been latched.
     pub anomaly_latched: i32,
+    /// Robust mode: 1 if the last window was refused and the loop runs on
+    /// the conservative prior β̂ = sign·beta_max.
+    pub beta_from_prior: i32,
 }
 
 const MAGIC: u32 = 0xDDF1_C0DE;
@@ -198,6 +208,11 @@ pub fn from_settings<F: Real>(s: &Settings<F>) -> DdflConfig<F> {
         l: s.l.map_or(0, u32::from),
         y_resolution: s.y_resolution,
         rank_tolerance: s.rank_tolerance.unwrap_or(F::zero()),
+        mode: match s.mode {
+            Mode::Paper => 0,
+            Mode::Robust => 1,
+        },
+        beta_max: s.beta_max.unwrap_or(F::zero()),
     }
 }
 
@@ -252,6 +267,12 @@ pub fn to_settings<F: Real, const RHO: usize>(c: &DdflConfig<F>) -> Result<Setti
     s.y_resolution = c.y_resolution;
     s.max_error_bound = c.max_error_bound;
     s.rank_tolerance = positive_or_none(c.rank_tolerance);
+    s.mode = match c.mode {
+        0 => Mode::Paper,
+        1 => Mode::Robust,
+        _ => return Err(DDFL_E_FIELD),
+    };
+    s.beta_max = positive_or_none(c.beta_max);
     s.max_excitation_samples = c.max_excitation_samples;
     Ok(s)
 }
@@ -274,6 +295,8 @@ fn status<F: Real, const RHO: usize, const N: usize, const M: usize>(
                 Refusal::BetaTooSmall => 4,
                 Refusal::SignMismatch => 5,
                 Refusal::ExcitationTimeout => 6,
+                Refusal::SignUncertain => 7,
+                Refusal::OutsidePrior => 8,
             },
         ),
     };
@@ -291,6 +314,7 @@ fn status<F: Real, const RHO: usize, const N: usize, const M: usize>(
         anomalies: d.anomalies,
         saturated: d.saturated,
         anomaly_latched: i32::from(d.anomaly_latched),
+        beta_from_prior: i32::from(d.beta_from_prior),
     };
     if let Some(o) = s.last {
         st.fault = match o.fault {
@@ -569,7 +593,7 @@ variant!(
     1,
     2,
     2,
-    DDFL_F32_R1_SIZE = 392,
+    DDFL_F32_R1_SIZE = 408,
     ddfl_f32_r1_size,
     ddfl_f32_r1_init,
     ddfl_f32_r1_step,
@@ -585,7 +609,7 @@ variant!(
     2,
     3,
     3,
-    DDFL_F32_R2_SIZE = 536,
+    DDFL_F32_R2_SIZE = 552,
     ddfl_f32_r2_size,
     ddfl_f32_r2_init,
     ddfl_f32_r2_step,
@@ -601,7 +625,7 @@ variant!(
     3,
     4,
     4,
-    DDFL_F32_R3_SIZE = 704,
+    DDFL_F32_R3_SIZE = 720,
     ddfl_f32_r3_size,
     ddfl_f32_r3_init,
     ddfl_f32_r3_step,
@@ -617,7 +641,7 @@ variant!(
     1,
     2,
     2,
-    DDFL_F64_R1_SIZE = 720,
+    DDFL_F64_R1_SIZE = 752,
     ddfl_f64_r1_size,
     ddfl_f64_r1_init,
     ddfl_f64_r1_step,
@@ -633,7 +657,7 @@ variant!(
     2,
     3,
     3,
-    DDFL_F64_R2_SIZE = 992,
+    DDFL_F64_R2_SIZE = 1024,
     ddfl_f64_r2_size,
     ddfl_f64_r2_init,
     ddfl_f64_r2_step,
@@ -649,7 +673,7 @@ variant!(
     3,
     4,
     4,
-    DDFL_F64_R3_SIZE = 1344,
+    DDFL_F64_R3_SIZE = 1376,
     ddfl_f64_r3_size,
     ddfl_f64_r3_init,
     ddfl_f64_r3_step,
@@ -691,23 +715,27 @@ pub unsafe extern "C" fn ddfl_f64_config_default(cfg: *mut DdflConfig<f64>, t: f
 
 /// Sizes and field offsets of the C structs, in the order of
 /// `ddfl_abi_layout`'s index (see `include/ddfl.h`).
-pub const LAYOUT: [usize; 16] = [
+pub const LAYOUT: [usize; 20] = [
     size_of::<DdflConfig<f32>>(),
     core::mem::offset_of!(DdflConfig<f32>, seed),
     core::mem::offset_of!(DdflConfig<f32>, max_excitation_samples),
     core::mem::offset_of!(DdflConfig<f32>, l),
     core::mem::offset_of!(DdflConfig<f32>, rank_tolerance),
+    core::mem::offset_of!(DdflConfig<f32>, beta_max),
     size_of::<DdflConfig<f64>>(),
     core::mem::offset_of!(DdflConfig<f64>, seed),
     core::mem::offset_of!(DdflConfig<f64>, max_excitation_samples),
     core::mem::offset_of!(DdflConfig<f64>, l),
     core::mem::offset_of!(DdflConfig<f64>, rank_tolerance),
+    core::mem::offset_of!(DdflConfig<f64>, beta_max),
     size_of::<DdflStatus<f32>>(),
     core::mem::offset_of!(DdflStatus<f32>, beta_hat),
     core::mem::offset_of!(DdflStatus<f32>, anomaly_latched),
+    core::mem::offset_of!(DdflStatus<f32>, beta_from_prior),
     size_of::<DdflStatus<f64>>(),
     core::mem::offset_of!(DdflStatus<f64>, beta_hat),
     core::mem::offset_of!(DdflStatus<f64>, anomaly_latched),
+    core::mem::offset_of!(DdflStatus<f64>, beta_from_prior),
 ];
 
 /// Entry `index` of [`LAYOUT`] (0 past the end): lets a C program check

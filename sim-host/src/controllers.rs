@@ -63,6 +63,8 @@ pub struct StepReport {
     pub beta_error_bound: Option<f64>,
     /// The refusal, if the identification was refused.
     pub refusal: Option<Refusal>,
+    /// Robust mode: the loop runs on the conservative prior after a refusal.
+    pub beta_from_prior: bool,
 }
 
 /// A sampled-data controller: one call per sample, given y(kT) (or `None`
@@ -239,6 +241,7 @@ fn config_error(e: ConfigError, spec: &DdflSpec) -> String {
         }
         ConfigError::Columns => "l",
         ConfigError::Model => "m",
+        ConfigError::Prior => "beta_max/beta_sign/mode",
     };
     format!("controller.{field}: {e}")
 }
@@ -295,6 +298,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Ddfl<F, RHO, N, 
             ns,
             beta_error_bound: self.ctl.certificate().map(|c| c.error_bound.to_f64()),
             refusal: self.refusal(),
+            beta_from_prior: self.ctl.diagnostics().beta_from_prior,
         }
     }
 

@@ -56,8 +56,11 @@ pub struct Metrics {
     /// The state or the input turned non-finite or left the divergence
     /// bound (the run was stopped there).
     pub diverged: bool,
-    /// The identification was refused.
+    /// The identification was refused (in robust mode: the loop then ran on
+    /// the conservative prior, `beta_from_prior`).
     pub refused: bool,
+    /// Robust mode: the last window was refused and β̂ is the prior's.
+    pub beta_from_prior: bool,
     /// β̂ (NaN without identification).
     pub beta_hat: f64,
     /// The plant's β at the final state (NaN if the plant does not know it).
@@ -116,7 +119,10 @@ impl Metrics {
             .collect();
         let mut m = Metrics {
             diverged: trace.diverged_at.is_some(),
-            refused: r.last().is_some_and(|x| x.rep.refusal.is_some()),
+            refused: r
+                .last()
+                .is_some_and(|x| x.rep.refusal.is_some() || x.rep.beta_from_prior),
+            beta_from_prior: r.last().is_some_and(|x| x.rep.beta_from_prior),
             beta_hat: r.last().and_then(|x| x.rep.beta_hat).unwrap_or(f64::NAN),
             beta_true: r.last().map_or(f64::NAN, |x| x.truth.beta),
             chatter: if du.is_empty() {

@@ -1,0 +1,147 @@
+//! The noise-aware certificate (robust mode): its standard error of β̂ has
+//! the statistical meaning it states, checked against the truth by Monte
+//! Carlo; a window that does not fix the sign is never accepted; robust
+//! mode closes the loop on the conservative prior instead of holding an
+//! open loop on an unstable plant.
+mod common;
+use common::*;
+use ddfl::core_ctl::{Mode, Model, PaperController, Phase, Refusal, Settings, Sign};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+const T: f64 = 0.02;
+const BETA: f64 = 2.0;
+
+/// One window on the exact chain (ρ = 2, α = 0.5) with white noise σ on y;
+/// returns (β̂, standard error, noise_rms, accepted).
+fn window(l: u16, sigma: f64, seed: u64, robust: bool) -> (f64, f64, f64, bool) {
+    let model = Model::<f64, 2, 3, 3>::new(T).unwrap();
+    let mut plant = ExactPlant::<3>::new(&model, [0.1, 0.0, 0.5], BETA);
+    let mut s = Settings::new(T, &[-20.0, -10.0]);
+    s.l = Some(l);
+    s.seed = seed;
+    if robust {
+        s.mode = Mode::Robust;
+        s.beta_sign = Some(Sign::Positive);
+        s.beta_min = 0.2;
+        s.beta_max = Some(20.0);
+    }
+    let mut ctl = PaperController::<f64>::new(&s).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(1000 + seed);
+    let noise = Normal::new(0.0, sigma.max(1e-300)).unwrap();
+    while ctl.certificate().is_none() {
+        let y = plant.y()
+            + if sigma > 0.0 {
+                noise.sample(&mut rng)
+            } else {
+                0.0
+            };
+        let out = ctl.step(y);
+        plant.advance(out.u);
+    }
+    let c = *ctl.certificate().unwrap();
+    let accepted = ctl.phase() == Phase::Running && !ctl.diagnostics().beta_from_prior;
+    (c.beta_hat, c.beta_std_error(), c.noise_rms(), accepted)
+}
+
+/// Statistical model: with white noise on y the residuals of the differenced
+/// regression are (nearly) independent of the inputs, so (β̂ − β)/se is
+/// approximately standard normal — apart from the O(T) model error of the
+/// paper (zero here: the plant is the exact chain) and the errors-in-
+/// variables bias of the noisy lagged outputs, which is small when the
+/// input signature dominates (σ = 1e-5 against βT²u/2 ≈ 4e-4·u). Over 200
+/// seeds a 2-standard-error interval must cover the truth in at least 85 %
+/// (95 % for a normal; 85 % is 5 binomial standard deviations below), and
+/// the estimated noise level of the target ∇³y must match its true
+/// σ·√20 (Σ C(3,k)² = 20) within 25 % in median.
+#[test]
+fn the_standard_error_covers_the_truth_at_its_stated_rate() {
+    let sigma = 1e-5;
+    let n = 200;
+    let mut covered = 0;
+    let mut ratios = Vec::new();
+    for seed in 1..=n {
+        let (b, se, rms, _) = window(50, sigma, seed, false);
+        assert!(se.is_finite() && se > 0.0);
+        if (b - BETA).abs() <= 2.0 * se {
+            covered += 1;
+        }
+        ratios.push(rms / (sigma * 20f64.sqrt()));
+    }
+    ratios.sort_by(f64::total_cmp);
+    let median_ratio = ratios[ratios.len() / 2];
+    let rate = covered as f64 / n as f64;
+    eprintln!("2-se coverage {rate:.3}, median noise_rms ratio {median_ratio:.3}");
+    assert!(rate >= 0.85, "coverage {rate}");
+    assert!(
+        (median_ratio - 1.0).abs() < 0.25,
+        "noise_rms ratio {median_ratio}"
+    );
+    // Without noise the standard error collapses to the rounding level.
+    let (b, se, _, _) = window(50, 0.0, 1, false);
+    assert!((b - BETA).abs() < 1e-10 && se < 1e-9, "{b} {se}");
+}
+
+/// Robust mode never accepts a window whose sign is uncertain. At σ = 1e-3
+/// the 10-sample signature βT²u/2 ≈ 4e-4·u is below the noise: every
+/// window must be refused or, if accepted, have the declared sign and fix
+/// it by 4 standard errors. Paper mode on the same data accepts some
+/// windows on its rounding certificate alone.
+#[test]
+fn robust_mode_never_accepts_an_uncertain_sign() {
+    for sigma in [1e-4, 1e-3] {
+        let mut accepted = 0;
+        for seed in 1..=40 {
+            let (b, se, _, ok) = window(12, sigma, seed, true);
+            if ok {
+                accepted += 1;
+                assert!(
+                    b > 0.0 && b > 4.0 * se,
+                    "σ {sigma} seed {seed}: β̂ {b} se {se}"
+                );
+            }
+        }
+        eprintln!("σ = {sigma:e}: {accepted}/40 windows accepted");
+    }
+}
+
+/// A refused window in robust mode closes the loop on sign·β_max and says
+/// so; the refusal stays visible in the certificate's place.
+#[test]
+fn a_refused_window_runs_on_the_conservative_prior() {
+    let model = Model::<f64, 2, 3, 3>::new(T).unwrap();
+    let mut plant = ExactPlant::<3>::new(&model, [0.1, 0.0, 0.5], BETA);
+    let mut s = Settings::new(T, &[-20.0, -10.0]);
+    s.l = Some(6); // square: no degree of freedom, so the sign cannot be certified
+    s.mode = Mode::Robust;
+    s.beta_sign = Some(Sign::Positive);
+    s.beta_max = Some(20.0);
+    let mut ctl = PaperController::<f64>::new(&s).unwrap();
+    for _ in 0..400 {
+        let out = ctl.step(plant.y());
+        assert!(out.u.is_finite());
+        plant.advance(out.u);
+    }
+    assert_eq!(ctl.phase(), Phase::Running);
+    assert!(ctl.diagnostics().beta_from_prior);
+    assert_eq!(ctl.beta_hat(), Some(20.0));
+    assert!(ctl.certificate().unwrap().beta_std_error().is_infinite());
+    assert!(
+        plant.y().abs() < 1e-3,
+        "held near 0 on the prior: y = {}",
+        plant.y()
+    );
+    // Robust mode needs a sign and an upper bound; paper mode refuses as before.
+    s.beta_max = None;
+    assert!(PaperController::<f64>::new(&s).is_err());
+    s.mode = Mode::Paper;
+    let mut paper = PaperController::<f64>::new(&s).unwrap();
+    for _ in 0..20 {
+        paper.step(0.0);
+    }
+    assert!(!matches!(
+        paper.phase(),
+        Phase::Refused(Refusal::SignUncertain)
+    ));
+}
