@@ -145,3 +145,34 @@ fn a_refused_window_runs_on_the_conservative_prior() {
         Phase::Refused(Refusal::SignUncertain)
     ));
 }
+
+/// In robust mode `m` and `l` may be left out of the `[controller]` table:
+/// m = ρ + 1 and l = 2·(2ρ + 2) (documented rules); paper mode needs m.
+#[test]
+fn robust_mode_chooses_m_and_l_when_left_out() {
+    use ddfl::sim::scenario::Scenario;
+    let text = r#"
+name = "r"
+duration = 3.0
+[plant]
+name = "paper"
+delta = 0.0
+perturbation = "none"
+[controller]
+rho = 2
+T = 0.02
+gains = [-20.0, -10.0]
+mode = "robust"
+beta_sign = 1
+beta_min = 0.2
+beta_max = 20.0
+"#;
+    let s = Scenario::from_toml(text).unwrap();
+    assert_eq!(s.controller.m, 3);
+    let r = s.run_ddfl().unwrap();
+    assert!(r.controller.contains("m=3, l=12"), "{}", r.controller);
+    let paper = text.replace("mode = \"robust\"", "mode = \"paper\"");
+    assert!(Scenario::from_toml(&paper)
+        .unwrap_err()
+        .contains("controller.m"));
+}

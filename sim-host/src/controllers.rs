@@ -122,7 +122,17 @@ struct ShapeKeys {
     #[serde(default)]
     scalar: Scalar,
     rho: usize,
-    m: usize,
+    #[serde(default)]
+    m: Option<usize>,
+}
+
+/// Robust mode's reconstruction window when `m` is left out: m = ρ + 1, the
+/// shortest, whose delay is least. With the conservative prior of robust
+/// mode, longer windows were worse on the paper's plant (σ = 1e-4, 20
+/// seeds: m = 3 kept every run bounded, m = 6, 10 and 16 each diverged in 9;
+/// README, "Measurement noise").
+pub fn robust_default_m(rho: usize) -> usize {
+    rho + 1
 }
 
 impl<'de> serde::Deserialize<'de> for DdflSpec {
@@ -138,10 +148,19 @@ impl<'de> serde::Deserialize<'de> for DdflSpec {
         let keys = ShapeKeys::deserialize(toml::Value::Table(shape)).map_err(D::Error::custom)?;
         let settings =
             Settings::<f64>::deserialize(toml::Value::Table(table)).map_err(D::Error::custom)?;
+        let m = match (keys.m, settings.mode) {
+            (Some(m), _) => m,
+            (None, ddfl_core::Mode::Robust) => robust_default_m(keys.rho),
+            (None, ddfl_core::Mode::Paper) => {
+                return Err(D::Error::custom(
+                    "controller.m: required in paper mode (robust mode chooses m = rho + 1)",
+                ))
+            }
+        };
         Ok(Self {
             scalar: keys.scalar,
             rho: keys.rho,
-            m: keys.m,
+            m,
             settings,
         })
     }
