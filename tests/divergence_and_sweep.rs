@@ -1,16 +1,10 @@
 //! A run that diverges is reported as diverged (its state metrics are +∞,
 //! not the maximum of the samples before it stopped); `ddfl sweep` writes
 //! one checkable row per (value, seed); ADRC can be given a fixed b0.
+mod common;
+use common::tmp_dir;
 use ddfl::sim::cli::{run, Cli, Command, SweepParam, SWEEP_COLUMNS};
 use ddfl::sim::scenario::{Role, Scenario};
-use std::path::PathBuf;
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ddfl-div-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// Positive gains make the linearized chain unstable (poles of
 /// s² − 10s − 20 at 11.7 and −1.7): ξ grows like e^{11.7 t} and leaves the
@@ -60,7 +54,7 @@ adrc_b0 = 2.0
 
 #[test]
 fn sweep_writes_one_row_per_value_and_seed() {
-    let dir = tmp("sweep");
+    let dir = tmp_dir("div-sweep");
     let file = dir.join("c1.toml");
     std::fs::write(&file, CASE1).unwrap();
     let out = dir.join("out");

@@ -2,6 +2,8 @@
 //! plant as equations gives the built-in plant's trace; a plant that is not
 //! among the built-ins runs; bad equations are errors that name the field,
 //! and a failed run writes nothing. Results carry their role in file names.
+mod common;
+use common::tmp_dir;
 use ddfl::sim::cli::{run, Cli, Command};
 use ddfl::sim::scenario::{Role, Scenario};
 use std::path::PathBuf;
@@ -11,13 +13,6 @@ fn scenario(file: &str) -> Scenario {
         .join("scenarios")
         .join(file);
     Scenario::from_toml(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ddfl-expr-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// The same floating-point operations in the same order (the expression
@@ -160,7 +155,7 @@ fn bad_equations_are_errors_that_name_the_field() {
 /// equation and the time, and the output folder is not created.
 #[test]
 fn a_value_that_turns_non_finite_fails_the_run_and_writes_nothing() {
-    let dir = tmp("nonfinite");
+    let dir = tmp_dir("expr-nonfinite");
     let file = dir.join("s.toml");
     let text = GOOD
         .replace("2*x2 + e1^2 + 2*u", "2*x2 + e1^2 + 2*u + 0*sqrt(x1 - 0.5)")
@@ -184,7 +179,7 @@ fn a_value_that_turns_non_finite_fails_the_run_and_writes_nothing() {
 /// (it used to be written as `_oracle` by position).
 #[test]
 fn output_files_are_named_by_role() {
-    let dir = tmp("roles");
+    let dir = tmp_dir("expr-roles");
     let file = dir.join("s.toml");
     std::fs::write(
         &file,

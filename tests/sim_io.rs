@@ -1,9 +1,10 @@
 //! Bad scenario files and logs give clear errors naming the field or line; a failed run writes nothing; replaying a simulated log
 //! reproduces the controller that produced it.
+mod common;
+use common::tmp_dir;
 use ddfl::sim::cli::{run, Cli, Command};
 use ddfl::sim::replay::{read_log, replay};
 use ddfl::sim::scenario::Scenario;
-use std::path::PathBuf;
 
 const GOOD: &str = r#"
 name = "t1"
@@ -19,13 +20,6 @@ l = 8
 T = 0.02
 gains = [-20.0, -10.0]
 "#;
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ddfl-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 #[test]
 fn scenario_errors_name_the_field_and_expected_values() {
@@ -76,7 +70,7 @@ fn scenario_errors_name_the_field_and_expected_values() {
 
 #[test]
 fn a_failed_run_writes_nothing() {
-    let dir = tmp("fail");
+    let dir = tmp_dir("test-fail");
     let file = dir.join("bad.toml");
     std::fs::write(&file, GOOD.replace("T = 0.02", "T = 0.0")).unwrap();
     let out = dir.join("out");
@@ -122,7 +116,7 @@ fn replaying_a_simulated_log_reproduces_the_controller() {
     for x in &r.trace.records {
         log.push_str(&format!("{},{:e},{:e}\n", x.t, x.y_meas.unwrap(), x.rep.u));
     }
-    let dir = tmp("replay");
+    let dir = tmp_dir("test-replay");
     let path = dir.join("rig.csv");
     std::fs::write(&path, log).unwrap();
     let out = dir.join("rig_replay.csv");

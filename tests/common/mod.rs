@@ -225,3 +225,12 @@ pub fn kappa_o<const RHO: usize, const N: usize, const M: usize>(t: f64) -> f64 
     let sv = o.svd(false, false).singular_values;
     sv.max() / sv.min()
 }
+
+/// A fresh, empty temporary folder for one test (`tag` keeps the tests of
+/// one process apart).
+pub fn tmp_dir(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("ddfl-test-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
