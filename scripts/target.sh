@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# The core on an emulated Cortex-M4F (QEMU mps2-an386, thumbv7em-none-eabihf):
+# instructions per step and phase for the paper's f32 controller (rho = 2,
+# m = 3, l = 8) on the exact discrete chain with NaN, missed and
+# out-of-range samples, and whether every u and status is bit-identical to
+# the host's (an FNV-1a hash over all samples; harness/src/probe.rs is the
+# one source of both runs).
+#   bash scripts/target.sh [--json FILE]
+# Method: QEMU's -icount shift=7 advances virtual time by 2^7 ns per
+# instruction; SysTick, clocked at the 25 MHz system clock, counts 3.2 ticks
+# per instruction. Reported: round((ticks - empty-measurement ticks) / 3.2),
+# resolution 1 instruction; QEMU is not cycle-accurate.
+# Needs qemu-system-arm (Debian: apt-get install qemu-system-arm) and
+# rustup target add thumbv7em-none-eabihf. Exit status 1 if not bit-identical.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+json=""
+[ "${1:-}" = "--json" ] && json="${2:?--json needs a file}"
+command -v qemu-system-arm >/dev/null || { echo "qemu-system-arm is not installed" >&2; exit 2; }
+host=$(cargo run -q --release --example target_probe)
+target=$(cd harness && timeout 120 cargo run -q --release)
+python3 - "$host" "$target" "$json" <<'PY'
+import json, re, sys
+host, target, out = sys.argv[1], sys.argv[2], sys.argv[3]
+empty = int(re.search(r"calibration empty=(\d+) nop1000=(\d+)", target).group(1))
+loop = int(re.search(r"nop1000=(\d+)", target).group(1))
+ins = lambda t: round((t - empty) / 3.2)
+hh = re.search(r"hash (\w+) samples (\d+)", host).groups()
+th = re.search(r"hash (\w+) samples (\d+)", target).groups()
+identical = hh == th
+phases = {}
+for name, calls, mx, med in re.findall(r"phase (\w+) calls=(\d+) max=(\d+) median=(\d+)", target):
+    if int(calls):
+        phases[name] = {"calls": int(calls), "max": ins(int(mx)), "median": ins(int(med))}
+allmax = max(p["max"] for p in phases.values())
+print(f"calibration: a 1000-iteration loop of 3 instructions = {ins(loop)} instructions")
+print("| shape | phase | calls | median instructions | max instructions |")
+print("|---|---|---|---|---|")
+for name, p in phases.items():
+    print(f"| f32_r2_m3 | {name} | {p['calls']} | {p['median']} | {p['max']} |")
+print(f"| f32_r2_m3 | all | {sum(p['calls'] for p in phases.values())} | | {allmax} |")
+print(f"bit-identical to the host over {th[1]} samples: {'yes' if identical else 'NO'} (host {hh[0]}, target {th[0]})")
+if out:
+    doc = {"f32_r2_m3": {k: {"max": v["max"], "median": v["median"]} for k, v in phases.items()}}
+    doc["f32_r2_m3"]["all"] = {"max": allmax}
+    doc["bit_identical"] = identical
+    doc["stack_bytes"] = None
+    json.dump(doc, open(out, "w"), indent=2)
+sys.exit(0 if identical else 1)
+PY
