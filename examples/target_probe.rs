@@ -3,17 +3,18 @@
 //! emulated Cortex-M4F's. `cargo run --release --example target_probe`
 #![allow(missing_docs)]
 
+// The probe's phase names and costs are the target's business.
+#[allow(dead_code)]
 mod probe {
     include!("../harness/src/probe.rs");
 }
 
 fn main() {
-    let r = probe::run_probe(|f| {
-        f();
-        0
-    });
-    for (name, c) in probe::PHASE_NAMES.iter().zip(r.phases.iter()) {
-        println!("phase {name} calls={}", c.calls);
+    for (index, (name, _, _)) in probe::SHAPES.iter().enumerate() {
+        let r = probe::run_shape(index, |f| {
+            f();
+            0
+        });
+        println!("shape {name} hash {:016x} samples {}", r.hash, r.samples);
     }
-    println!("hash {:016x} samples {}", r.hash, r.samples);
 }

@@ -25,26 +25,31 @@ host, target, out = sys.argv[1], sys.argv[2], sys.argv[3]
 empty = int(re.search(r"calibration empty=(\d+) nop1000=(\d+)", target).group(1))
 loop = int(re.search(r"nop1000=(\d+)", target).group(1))
 ins = lambda t: round((t - empty) / 3.2)
-hh = re.search(r"hash (\w+) samples (\d+)", host).groups()
-th = re.search(r"hash (\w+) samples (\d+)", target).groups()
-identical = hh == th
-phases = {}
-for name, calls, mx, med in re.findall(r"phase (\w+) calls=(\d+) max=(\d+) median=(\d+)", target):
-    if int(calls):
-        phases[name] = {"calls": int(calls), "max": ins(int(mx)), "median": ins(int(med))}
-allmax = max(p["max"] for p in phases.values())
+hosts = dict(re.findall(r"shape (\w+) hash (\w+) samples", host))
+doc, identical = {}, True
 print(f"calibration: a 1000-iteration loop of 3 instructions = {ins(loop)} instructions")
 print("| shape | phase | calls | median instructions | max instructions |")
 print("|---|---|---|---|---|")
-for name, p in phases.items():
-    print(f"| f32_r2_m3 | {name} | {p['calls']} | {p['median']} | {p['max']} |")
-print(f"| f32_r2_m3 | all | {sum(p['calls'] for p in phases.values())} | | {allmax} |")
-print(f"bit-identical to the host over {th[1]} samples: {'yes' if identical else 'NO'} (host {hh[0]}, target {th[0]})")
+for shape, h, n, stack in re.findall(r"shape (\w+) hash (\w+) samples (\d+) stack (\d+)", target):
+    phases = {}
+    for ph, calls, mx, med in re.findall(rf"shape {shape} phase (\w+) calls=(\d+) max=(\d+) median=(\d+)", target):
+        if int(calls):
+            phases[ph] = {"calls": int(calls), "max": ins(int(mx)), "median": ins(int(med))}
+    for ph, p in phases.items():
+        print(f"| {shape} | {ph} | {p['calls']} | {p['median']} | {p['max']} |")
+    allmax = max(p["max"] for p in phases.values())
+    print(f"| {shape} | all | {sum(p['calls'] for p in phases.values())} | | {allmax} |")
+    same = hosts.get(shape) == h
+    identical &= same
+    doc[shape] = {k: {"max": v["max"], "median": v["median"]} for k, v in phases.items()}
+    doc[shape]["all"] = {"max": allmax}
+    doc[shape]["stack_bytes"] = int(stack)
+    print(f"{shape}: {n} samples, bit-identical to the host: {'yes' if same else 'NO'}; stack high-water {stack} B")
+identical &= len(hosts) == len(doc) and len(doc) > 0
+print(f"all shapes bit-identical: {'yes' if identical else 'NO'}")
 if out:
-    doc = {"f32_r2_m3": {k: {"max": v["max"], "median": v["median"]} for k, v in phases.items()}}
-    doc["f32_r2_m3"]["all"] = {"max": allmax}
     doc["bit_identical"] = identical
-    doc["stack_bytes"] = None
+    doc["stack_bytes"] = doc.get("f32_r2_m3", {}).get("stack_bytes")
     json.dump(doc, open(out, "w"), indent=2)
 sys.exit(0 if identical else 1)
 PY

@@ -6,6 +6,8 @@
 //! with the host's.
 #![no_std]
 #![no_main]
+// Numerical code indexes matrices by (row, column), as in the workspace.
+#![allow(clippy::needless_range_loop)]
 use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
@@ -34,6 +36,38 @@ fn ticks(f: &mut dyn FnMut()) -> u32 {
     a.wrapping_sub(b) & 0x00FF_FFFF
 }
 
+/// The painted region below the stack pointer (bytes) and its pattern.
+const PAINT: usize = 2048;
+const PATTERN: u32 = 0xDEAD_BEEF;
+
+/// Paints the `PAINT` bytes below the current stack pointer (leaving 64
+/// bytes for this function's own frame).
+#[inline(always)]
+fn paint() {
+    let sp = cortex_m::register::msp::read() as usize;
+    let mut a = sp - PAINT;
+    while a < sp - 64 {
+        // Note(unsafe): [sp − PAINT, sp − 64) is unused stack below the
+        // current frame (the RAM region is 4 MiB, the program's stack needs
+        // a few KiB), word-aligned; nothing lives there until the next call.
+        unsafe { core::ptr::write_volatile(a as *mut u32, PATTERN) };
+        a += 4;
+    }
+}
+
+/// Bytes below the stack pointer that the last call wrote (the lowest word
+/// that lost the pattern).
+#[inline(always)]
+fn high_water() -> usize {
+    let sp = cortex_m::register::msp::read() as usize;
+    let mut a = sp - PAINT;
+    // Note(unsafe): the same painted, word-aligned region as `paint`.
+    while a < sp - 64 && unsafe { core::ptr::read_volatile(a as *const u32) } == PATTERN {
+        a += 4;
+    }
+    sp - a
+}
+
 #[entry]
 fn main() -> ! {
     let Some(mut p) = cortex_m::Peripherals::take() else {
@@ -53,21 +87,34 @@ fn main() -> ! {
     let loop1000 = ticks(&mut || nops(1000));
     hprintln!("calibration empty={} nop1000={}", empty, loop1000);
     let syst = &mut p.SYST;
-    let r = run_probe(|f| {
-        // Reload before each call so that the 24-bit counter cannot wrap.
-        syst.clear_current();
-        ticks(f)
-    });
-    for (name, c) in PHASE_NAMES.iter().zip(r.phases.iter()) {
+    for (index, (name, _, _)) in SHAPES.iter().enumerate() {
+        let mut stack = 0usize;
+        let r = run_shape(index, |f| {
+            paint();
+            // Reload before each call so that the 24-bit counter cannot wrap.
+            syst.clear_current();
+            let t = ticks(f);
+            stack = stack.max(high_water());
+            t
+        });
+        for (phase, c) in PHASE_NAMES.iter().zip(r.phases.iter()) {
+            hprintln!(
+                "shape {} phase {} calls={} max={} median={}",
+                name,
+                phase,
+                c.calls,
+                c.max,
+                c.median
+            );
+        }
         hprintln!(
-            "phase {} calls={} max={} median={}",
+            "shape {} hash {:016x} samples {} stack {}",
             name,
-            c.calls,
-            c.max,
-            c.median
+            r.hash,
+            r.samples,
+            stack
         );
     }
-    hprintln!("hash {:016x} samples {}", r.hash, r.samples);
     debug::exit(debug::EXIT_SUCCESS);
     loop {
         cortex_m::asm::wfi();

@@ -1,6 +1,6 @@
 // The deterministic probe run by the target harness (`harness/`, on the
 // emulated Cortex-M4F) and by the host (`examples/target_probe.rs`): the
-// paper's f32 controller (ρ = 2, m = 3, l = 8) on the exact discrete chain
+// f32 controllers of [`SHAPES`] on the exact discrete chain of their ρ
 // (β = 2, α = 0.5), computed in f32 on both, with a NaN burst, missed
 // samples and out-of-range samples injected. Every sample's u bits, phase
 // and fault go into an FNV-1a hash: equal hashes on host and target mean
@@ -28,6 +28,8 @@ pub struct ProbeResult {
     pub samples: u32,
 }
 
+/// excitation; the sample that certifies (hand-over); closed loop; and
+/// every other sample (faults, recovering, refused).
 pub const PHASE_NAMES: [&str; 4] = ["excitation", "handover", "running", "fault"];
 
 fn fnv(hash: &mut u64, bytes: &[u8]) {
@@ -37,18 +39,65 @@ fn fnv(hash: &mut u64, bytes: &[u8]) {
     }
 }
 
-/// Runs the probe; `timed(f)` runs `f` and returns its cost.
-pub fn run_probe(mut timed: impl FnMut(&mut dyn FnMut()) -> u32) -> ProbeResult {
-    use ddfl_core::{PaperController, Phase, SampleFault, Settings};
-    let mut s = Settings::new(0.02f32, &[-20.0, -10.0]);
-    s.l = Some(8);
+/// The shapes probed: (name, ρ, m); l = 8 for the paper's shape, else the
+/// default 2·(2ρ + 2).
+pub const SHAPES: [(&str, usize, usize); 6] = [
+    ("f32_r1_m2", 1, 2),
+    ("f32_r1_m4", 1, 4),
+    ("f32_r2_m3", 2, 3),
+    ("f32_r2_m6", 2, 6),
+    ("f32_r3_m4", 3, 4),
+    ("f32_r3_m8", 3, 8),
+];
+
+/// Runs the probe of shape `index` in [`SHAPES`]; `timed(f)` runs `f` and
+/// returns its cost.
+pub fn run_shape(index: usize, timed: impl FnMut(&mut dyn FnMut()) -> u32) -> ProbeResult {
+    match index {
+        0 => run_probe::<1, 2, 2>(None, timed),
+        1 => run_probe::<1, 2, 4>(None, timed),
+        2 => run_probe::<2, 3, 3>(Some(8), timed),
+        3 => run_probe::<2, 3, 6>(None, timed),
+        4 => run_probe::<3, 4, 4>(None, timed),
+        _ => run_probe::<3, 4, 8>(None, timed),
+    }
+}
+
+/// Runs the probe for one shape; `timed(f)` runs `f` and returns its cost.
+pub fn run_probe<const RHO: usize, const N: usize, const M: usize>(
+    l: Option<u16>,
+    mut timed: impl FnMut(&mut dyn FnMut()) -> u32,
+) -> ProbeResult {
+    use ddfl_core::{chain_a_bar, chain_b_bar, Controller, Gains, Phase, SampleFault, Settings};
+    let t = 0.02f64;
+    // Closed-loop poles at −2, −3, …
+    let mut poles = [0.0f64; RHO];
+    for (i, p) in poles.iter_mut().enumerate() {
+        *p = -2.0 - i as f64;
+    }
+    let Ok(k) = Gains::<f64, RHO>::from_real_poles(poles) else {
+        return ProbeResult::default();
+    };
+    let mut s = Settings::new(t as f32, &k.0.map(|g| g as f32));
+    s.l = l;
     s.y_min = -10.0;
     s.y_max = 10.0;
-    let mut ctl = match PaperController::<f32>::new(&s) {
-        Ok(c) => c,
-        Err(_) => return ProbeResult::default(),
+    let Ok(mut ctl) = Controller::<f32, RHO, N, M>::new(&s) else {
+        return ProbeResult::default();
     };
-    let (mut x1, mut x2) = (0.3f32, 0.0f32);
+    // The exact discrete chain x(k+1) = Ā x(k) + B̄ β u(k) in f32, β = 2,
+    // α = 0.5, ξ(0) = (0.3, 0, …).
+    let mut a = [[0.0f32; N]; N];
+    let mut b = [0.0f32; N];
+    for i in 0..N {
+        for j in 0..N {
+            a[i][j] = chain_a_bar(t, i, j) as f32;
+        }
+        b[i] = chain_b_bar(t, RHO, i) as f32;
+    }
+    let mut x = [0.0f32; N];
+    x[0] = 0.3;
+    x[N - 1] = 0.5;
     let mut r = ProbeResult {
         hash: 0xCBF2_9CE4_8422_2325,
         ..ProbeResult::default()
@@ -59,7 +108,7 @@ pub fn run_probe(mut timed: impl FnMut(&mut dyn FnMut()) -> u32) -> ProbeResult 
         let y = match k {
             200..=204 => f32::NAN,
             300 | 301 | 450 => 1e6, // outside the plausibility bounds
-            _ => x1,
+            _ => x[0],
         };
         let missed = k % 97 == 96;
         let mut out = None;
@@ -71,11 +120,11 @@ pub fn run_probe(mut timed: impl FnMut(&mut dyn FnMut()) -> u32) -> ProbeResult 
             })
         });
         let Some(out) = out else { break };
+        // The sample that ends the excitation certifies (accepted or not).
         let phase = match out.phase {
             Phase::Exciting => 0,
-            Phase::Running if was_exciting => 1,
-            _ if out.fault.is_some() => 3,
-            Phase::Running => 2,
+            _ if was_exciting => 1,
+            Phase::Running if out.fault.is_none() => 2,
             _ => 3,
         };
         was_exciting = out.phase == Phase::Exciting;
@@ -92,9 +141,15 @@ pub fn run_probe(mut timed: impl FnMut(&mut dyn FnMut()) -> u32) -> ProbeResult 
         };
         fnv(&mut r.hash, &out.u.to_bits().to_le_bytes());
         fnv(&mut r.hash, &[phase as u8, fault]);
-        let a = 0.5 + 2.0 * out.u;
-        x1 += 0.02 * x2 + 0.0002 * a;
-        x2 += 0.02 * a;
+        let mut next = [0.0f32; N];
+        for i in 0..N {
+            let mut v = b[i] * 2.0 * out.u;
+            for j in 0..N {
+                v += a[i][j] * x[j];
+            }
+            next[i] = v;
+        }
+        x = next;
         r.samples += 1;
     }
     for (p, c) in r.phases.iter_mut().zip(costs.iter_mut()) {
