@@ -11,10 +11,15 @@ mod probe {
 
 fn main() {
     for (index, (name, _, _)) in probe::SHAPES.iter().enumerate() {
-        let r = probe::run_shape(index, |f| {
-            f();
-            0
-        });
-        println!("shape {name} hash {:016x} samples {}", r.hash, r.samples);
+        for (stream_name, stream) in probe::STREAMS {
+            let r = probe::run_shape(index, stream, |f| {
+                f();
+                0
+            });
+            println!(
+                "shape {name}:{stream_name} hash {:016x} samples {}",
+                r.hash, r.samples
+            );
+        }
     }
 }

@@ -25,12 +25,12 @@ host, target, out = sys.argv[1], sys.argv[2], sys.argv[3]
 empty = int(re.search(r"calibration empty=(\d+) nop1000=(\d+)", target).group(1))
 loop = int(re.search(r"nop1000=(\d+)", target).group(1))
 ins = lambda t: round((t - empty) / 3.2)
-hosts = dict(re.findall(r"shape (\w+) hash (\w+) samples", host))
+hosts = dict(re.findall(r"shape ([\w:]+) hash (\w+) samples", host))
 doc, identical = {}, True
 print(f"calibration: a 1000-iteration loop of 3 instructions = {ins(loop)} instructions")
 print("| shape | phase | calls | median instructions | max instructions |")
 print("|---|---|---|---|---|")
-for shape, h, n, stack in re.findall(r"shape (\w+) hash (\w+) samples (\d+) stack (\d+)", target):
+for shape, h, n, stack in re.findall(r"shape ([\w:]+) hash (\w+) samples (\d+) stack (\d+)", target):
     phases = {}
     for ph, calls, mx, med in re.findall(rf"shape {shape} phase (\w+) calls=(\d+) max=(\d+) median=(\d+)", target):
         if int(calls):
@@ -49,7 +49,7 @@ identical &= len(hosts) == len(doc) and len(doc) > 0
 print(f"all shapes bit-identical: {'yes' if identical else 'NO'}")
 if out:
     doc["bit_identical"] = identical
-    doc["stack_bytes"] = doc.get("f32_r2_m3", {}).get("stack_bytes")
+    doc["stack_bytes"] = max(v["stack_bytes"] for v in doc.values() if isinstance(v, dict))
     json.dump(doc, open(out, "w"), indent=2)
 sys.exit(0 if identical else 1)
 PY

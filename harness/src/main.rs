@@ -87,33 +87,38 @@ fn main() -> ! {
     let loop1000 = ticks(&mut || nops(1000));
     hprintln!("calibration empty={} nop1000={}", empty, loop1000);
     let syst = &mut p.SYST;
-    for (index, (name, _, _)) in SHAPES.iter().enumerate() {
-        let mut stack = 0usize;
-        let r = run_shape(index, |f| {
-            paint();
-            // Reload before each call so that the 24-bit counter cannot wrap.
-            syst.clear_current();
-            let t = ticks(f);
-            stack = stack.max(high_water());
-            t
-        });
-        for (phase, c) in PHASE_NAMES.iter().zip(r.phases.iter()) {
+    for (index, (shape, _, _)) in SHAPES.iter().enumerate() {
+        for (stream_name, stream) in STREAMS {
+            let name = (shape, stream_name);
+            let mut stack = 0usize;
+            let r = run_shape(index, stream, |f| {
+                paint();
+                // Reload before each call so that the 24-bit counter cannot wrap.
+                syst.clear_current();
+                let t = ticks(f);
+                stack = stack.max(high_water());
+                t
+            });
+            for (phase, c) in PHASE_NAMES.iter().zip(r.phases.iter()) {
+                hprintln!(
+                    "shape {}:{} phase {} calls={} max={} median={}",
+                    name.0,
+                    name.1,
+                    phase,
+                    c.calls,
+                    c.max,
+                    c.median
+                );
+            }
             hprintln!(
-                "shape {} phase {} calls={} max={} median={}",
-                name,
-                phase,
-                c.calls,
-                c.max,
-                c.median
+                "shape {}:{} hash {:016x} samples {} stack {}",
+                name.0,
+                name.1,
+                r.hash,
+                r.samples,
+                stack
             );
         }
-        hprintln!(
-            "shape {} hash {:016x} samples {} stack {}",
-            name,
-            r.hash,
-            r.samples,
-            stack
-        );
     }
     debug::exit(debug::EXIT_SUCCESS);
     loop {

@@ -1,7 +1,8 @@
 // The deterministic probe run by the target harness (`harness/`, on the
 // emulated Cortex-M4F) and by the host (`examples/target_probe.rs`): the
-// f32 controllers of [`SHAPES`] on the exact discrete chain of their ρ
-// (β = 2, α = 0.5), computed in f32 on both, with a NaN burst, missed
+// f32 controllers of [`SHAPES`] on two streams of y ([`STREAMS`]): the exact
+// discrete chain of their ρ (β = 2, α = 0.5, computed in f32 on both) and
+// the recorded outputs of the paper's case 1, with a NaN burst, missed
 // samples and out-of-range samples injected. Every sample's u bits, phase
 // and fault go into an FNV-1a hash: equal hashes on host and target mean
 // bit-identical behaviour. `timed` wraps each step (the target measures it;
@@ -50,22 +51,45 @@ pub const SHAPES: [(&str, usize, usize); 6] = [
     ("f32_r3_m8", 3, 8),
 ];
 
-/// Runs the probe of shape `index` in [`SHAPES`]; `timed(f)` runs `f` and
-/// returns its cost.
-pub fn run_shape(index: usize, timed: impl FnMut(&mut dyn FnMut()) -> u32) -> ProbeResult {
+/// The paper's case 1 closed loop recorded on the host (the f64 paper
+/// controller; `examples/record_case1.rs`): y(k) as little-endian f32.
+pub const CASE1_Y: &[u8] = include_bytes!("../data/case1_y.f32");
+
+/// Where the probe's outputs y(k) come from.
+#[derive(Clone, Copy)]
+pub enum Stream {
+    /// The exact discrete chain of the shape's ρ, in closed loop with the
+    /// controller under test.
+    Chain,
+    /// The recorded case-1 outputs [`CASE1_Y`] (open loop: the controller's
+    /// u does not act on them).
+    Recorded,
+}
+
+/// The streams, with their names.
+pub const STREAMS: [(&str, Stream); 2] = [("chain", Stream::Chain), ("case1", Stream::Recorded)];
+
+/// Runs the probe of shape `index` in [`SHAPES`] on `stream`; `timed(f)`
+/// runs `f` and returns its cost.
+pub fn run_shape(
+    index: usize,
+    stream: Stream,
+    timed: impl FnMut(&mut dyn FnMut()) -> u32,
+) -> ProbeResult {
     match index {
-        0 => run_probe::<1, 2, 2>(None, timed),
-        1 => run_probe::<1, 2, 4>(None, timed),
-        2 => run_probe::<2, 3, 3>(Some(8), timed),
-        3 => run_probe::<2, 3, 6>(None, timed),
-        4 => run_probe::<3, 4, 4>(None, timed),
-        _ => run_probe::<3, 4, 8>(None, timed),
+        0 => run_probe::<1, 2, 2>(None, stream, timed),
+        1 => run_probe::<1, 2, 4>(None, stream, timed),
+        2 => run_probe::<2, 3, 3>(Some(8), stream, timed),
+        3 => run_probe::<2, 3, 6>(None, stream, timed),
+        4 => run_probe::<3, 4, 4>(None, stream, timed),
+        _ => run_probe::<3, 4, 8>(None, stream, timed),
     }
 }
 
 /// Runs the probe for one shape; `timed(f)` runs `f` and returns its cost.
 pub fn run_probe<const RHO: usize, const N: usize, const M: usize>(
     l: Option<u16>,
+    stream: Stream,
     mut timed: impl FnMut(&mut dyn FnMut()) -> u32,
 ) -> ProbeResult {
     use ddfl_core::{chain_a_bar, chain_b_bar, Controller, Gains, Phase, SampleFault, Settings};
@@ -105,10 +129,17 @@ pub fn run_probe<const RHO: usize, const N: usize, const M: usize>(
     let mut was_exciting = true;
     let mut costs = [[0u32; PROBE_SAMPLES]; 4];
     for k in 0..PROBE_SAMPLES as u32 {
+        let clean = match stream {
+            Stream::Chain => x[0],
+            Stream::Recorded => {
+                let i = 4 * (k as usize % (CASE1_Y.len() / 4));
+                f32::from_le_bytes([CASE1_Y[i], CASE1_Y[i + 1], CASE1_Y[i + 2], CASE1_Y[i + 3]])
+            }
+        };
         let y = match k {
             200..=204 => f32::NAN,
             300 | 301 | 450 => 1e6, // outside the plausibility bounds
-            _ => x[0],
+            _ => clean,
         };
         let missed = k % 97 == 96;
         let mut out = None;
