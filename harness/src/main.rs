@@ -87,7 +87,13 @@ fn main() -> ! {
     let loop1000 = ticks(&mut || nops(1000));
     hprintln!("calibration empty={} nop1000={}", empty, loop1000);
     let syst = &mut p.SYST;
+    // The M4F build probes the f32 shapes, the M7 build (feature `m7`, with
+    // -C target-cpu=cortex-m7 for its double-precision FPU) the f64 ones.
+    let scalar = if cfg!(feature = "m7") { "f64" } else { "f32" };
     for (index, (shape, _, _)) in SHAPES.iter().enumerate() {
+        if !shape.starts_with(scalar) {
+            continue;
+        }
         for (stream_name, stream) in STREAMS {
             let name = (shape, stream_name);
             let mut stack = 0usize;

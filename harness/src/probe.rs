@@ -40,15 +40,22 @@ fn fnv(hash: &mut u64, bytes: &[u8]) {
     }
 }
 
-/// The shapes probed: (name, ρ, m); l = 8 for the paper's shape, else the
-/// default 2·(2ρ + 2).
-pub const SHAPES: [(&str, usize, usize); 6] = [
+/// The shapes probed: (name, ρ, m), each in f32 (the M4F's scalar) and
+/// f64 (the M7's double-precision FPU); l = 8 for the paper's shape, else
+/// the default 2·(2ρ + 2). Indices 0–5 are f32, 6–11 the same in f64.
+pub const SHAPES: [(&str, usize, usize); 12] = [
     ("f32_r1_m2", 1, 2),
     ("f32_r1_m4", 1, 4),
     ("f32_r2_m3", 2, 3),
     ("f32_r2_m6", 2, 6),
     ("f32_r3_m4", 3, 4),
     ("f32_r3_m8", 3, 8),
+    ("f64_r1_m2", 1, 2),
+    ("f64_r1_m4", 1, 4),
+    ("f64_r2_m3", 2, 3),
+    ("f64_r2_m6", 2, 6),
+    ("f64_r3_m4", 3, 4),
+    ("f64_r3_m8", 3, 8),
 ];
 
 /// The paper's case 1 closed loop recorded on the host (the f64 paper
@@ -77,17 +84,23 @@ pub fn run_shape(
     timed: impl FnMut(&mut dyn FnMut()) -> u32,
 ) -> ProbeResult {
     match index {
-        0 => run_probe::<1, 2, 2>(None, stream, timed),
-        1 => run_probe::<1, 2, 4>(None, stream, timed),
-        2 => run_probe::<2, 3, 3>(Some(8), stream, timed),
-        3 => run_probe::<2, 3, 6>(None, stream, timed),
-        4 => run_probe::<3, 4, 4>(None, stream, timed),
-        _ => run_probe::<3, 4, 8>(None, stream, timed),
+        0 => run_probe::<f32, 1, 2, 2>(None, stream, timed),
+        1 => run_probe::<f32, 1, 2, 4>(None, stream, timed),
+        2 => run_probe::<f32, 2, 3, 3>(Some(8), stream, timed),
+        3 => run_probe::<f32, 2, 3, 6>(None, stream, timed),
+        4 => run_probe::<f32, 3, 4, 4>(None, stream, timed),
+        5 => run_probe::<f32, 3, 4, 8>(None, stream, timed),
+        6 => run_probe::<f64, 1, 2, 2>(None, stream, timed),
+        7 => run_probe::<f64, 1, 2, 4>(None, stream, timed),
+        8 => run_probe::<f64, 2, 3, 3>(Some(8), stream, timed),
+        9 => run_probe::<f64, 2, 3, 6>(None, stream, timed),
+        10 => run_probe::<f64, 3, 4, 4>(None, stream, timed),
+        _ => run_probe::<f64, 3, 4, 8>(None, stream, timed),
     }
 }
 
 /// Runs the probe for one shape; `timed(f)` runs `f` and returns its cost.
-pub fn run_probe<const RHO: usize, const N: usize, const M: usize>(
+pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: usize>(
     l: Option<u16>,
     stream: Stream,
     mut timed: impl FnMut(&mut dyn FnMut()) -> u32,
@@ -102,26 +115,27 @@ pub fn run_probe<const RHO: usize, const N: usize, const M: usize>(
     let Ok(k) = Gains::<f64, RHO>::from_real_poles(poles) else {
         return ProbeResult::default();
     };
-    let mut s = Settings::new(t as f32, &k.0.map(|g| g as f32));
+    let c = F::from_f64;
+    let mut s = Settings::new(c(t), &k.0.map(c));
     s.l = l;
-    s.y_min = -10.0;
-    s.y_max = 10.0;
-    let Ok(mut ctl) = Controller::<f32, RHO, N, M>::new(&s) else {
+    s.y_min = c(-10.0);
+    s.y_max = c(10.0);
+    let Ok(mut ctl) = Controller::<F, RHO, N, M>::new(&s) else {
         return ProbeResult::default();
     };
     // The exact discrete chain x(k+1) = Ā x(k) + B̄ β u(k) in f32, β = 2,
     // α = 0.5, ξ(0) = (0.3, 0, …).
-    let mut a = [[0.0f32; N]; N];
-    let mut b = [0.0f32; N];
+    let mut a = [[F::zero(); N]; N];
+    let mut b = [F::zero(); N];
     for i in 0..N {
         for j in 0..N {
-            a[i][j] = chain_a_bar(t, i, j) as f32;
+            a[i][j] = c(chain_a_bar(t, i, j));
         }
-        b[i] = chain_b_bar(t, RHO, i) as f32;
+        b[i] = c(chain_b_bar(t, RHO, i));
     }
-    let mut x = [0.0f32; N];
-    x[0] = 0.3;
-    x[N - 1] = 0.5;
+    let mut x = [F::zero(); N];
+    x[0] = c(0.3);
+    x[N - 1] = c(0.5);
     let mut r = ProbeResult {
         hash: 0xCBF2_9CE4_8422_2325,
         ..ProbeResult::default()
@@ -133,12 +147,13 @@ pub fn run_probe<const RHO: usize, const N: usize, const M: usize>(
             Stream::Chain => x[0],
             Stream::Recorded => {
                 let i = 4 * (k as usize % (CASE1_Y.len() / 4));
-                f32::from_le_bytes([CASE1_Y[i], CASE1_Y[i + 1], CASE1_Y[i + 2], CASE1_Y[i + 3]])
+                let v = f32::from_le_bytes([CASE1_Y[i], CASE1_Y[i + 1], CASE1_Y[i + 2], CASE1_Y[i + 3]]);
+                F::from_f64(f64::from(v))
             }
         };
         let y = match k {
-            200..=204 => f32::NAN,
-            300 | 301 | 450 => 1e6, // outside the plausibility bounds
+            200..=204 => F::nan(),
+            300 | 301 | 450 => c(1e6), // outside the plausibility bounds
             _ => clean,
         };
         let missed = k % 97 == 96;
@@ -170,13 +185,13 @@ pub fn run_probe<const RHO: usize, const N: usize, const M: usize>(
             Some(SampleFault::Missed) => 3,
             Some(SampleFault::Anomaly) => 4,
         };
-        fnv(&mut r.hash, &out.u.to_bits().to_le_bytes());
+        fnv(&mut r.hash, &out.u.to_f64().to_bits().to_le_bytes());
         fnv(&mut r.hash, &[phase as u8, fault]);
-        let mut next = [0.0f32; N];
+        let mut next = [F::zero(); N];
         for i in 0..N {
-            let mut v = b[i] * 2.0 * out.u;
+            let mut v = b[i] * c(2.0) * out.u;
             for j in 0..N {
-                v += a[i][j] * x[j];
+                v = v + a[i][j] * x[j];
             }
             next[i] = v;
         }
@@ -189,7 +204,7 @@ pub fn run_probe<const RHO: usize, const N: usize, const M: usize>(
         p.median = v.get(v.len() / 2).copied().unwrap_or(0);
     }
     if let Some(b) = ctl.beta_hat() {
-        fnv(&mut r.hash, &b.to_bits().to_le_bytes());
+        fnv(&mut r.hash, &b.to_f64().to_bits().to_le_bytes());
     }
     r
 }
