@@ -151,11 +151,6 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
         &self.model
     }
 
-    /// The sample period T in seconds.
-    pub fn sample_period(&self) -> F {
-        self.model.t
-    }
-
     /// The identification columns l in force.
     pub fn columns(&self) -> usize {
         usize::from(self.l)
@@ -169,21 +164,5 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
     /// The reference in force.
     pub fn reference(&self) -> Reference<F, RHO> {
         self.reference
-    }
-
-    /// The excitation shape.
-    pub fn excitation(&self) -> Excitation<F> {
-        self.excitation
-    }
-
-    /// The actuator limits `(u_min, u_max)`.
-    pub fn actuator_limits(&self) -> (F, F) {
-        (self.limits.u_min, self.limits.u_max)
-    }
-
-    /// The excitation window's length in samples when no sample is
-    /// rejected: l + ρ + 2 (the first closed-loop input is u(l + ρ + 2)).
-    pub fn window_samples(&self) -> usize {
-        self.columns() + RHO + 2
     }
 }

@@ -88,7 +88,7 @@ struct Pending<F> {
 /// counters. The fixed part is the [`Config`]; [`Controller::reset`]
 /// rebuilds only this.
 #[derive(Clone, Copy, Debug)]
-pub struct State<F, const N: usize, const M: usize> {
+pub(crate) struct State<F, const N: usize, const M: usize> {
     window: Window<F, M>,
     source: ExcitationSource<F>,
     stage: Stage<F, N, M>,
@@ -123,7 +123,8 @@ impl<F: Real, const N: usize, const M: usize> State<F, N, M> {
 }
 
 /// The data-driven feedback-linearizing controller: a fixed [`Config`]
-/// (the validated settings and the model) and its changing [`State`].
+/// (the validated settings and the model) and its changing state (windows,
+/// phase, identification or reconstruction, counters).
 ///
 /// Const parameters (storage sizes): `RHO` = relative degree ρ, `N` = ρ + 1
 /// (the extended state dimension; a compile error if different), `M` =
@@ -598,11 +599,6 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     /// The model matrices built at construction.
     pub fn model(&self) -> &Model<F, RHO, N, M> {
         &self.config.model
-    }
-
-    /// The changing state.
-    pub fn state(&self) -> &State<F, N, M> {
-        &self.state
     }
 
     /// The last applied input.

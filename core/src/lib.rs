@@ -72,7 +72,7 @@ pub use alias::{
     ControllerR3M4, ControllerR3M8, ControllerR4M10, ControllerR4M5, PaperController,
 };
 pub use config::{Config, MAX_COLUMNS};
-pub use controller::{Controller, Diagnostics, Estimate, Output, Phase, State};
+pub use controller::{Controller, Diagnostics, Estimate, Output, Phase};
 pub use error::{ConfigError, Refusal, SampleFault};
 pub use excitation::Excitation;
 pub use identification::Certificate;
