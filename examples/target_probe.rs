@@ -10,7 +10,7 @@ mod probe {
 }
 
 fn main() {
-    for (index, (name, _, _)) in probe::SHAPES.iter().enumerate() {
+    for (index, name) in probe::SHAPES.iter().enumerate() {
         for (stream_name, stream) in probe::STREAMS {
             let r = probe::run_shape(index, stream, |f| {
                 f();

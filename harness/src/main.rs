@@ -90,7 +90,7 @@ fn main() -> ! {
     // The M4F build probes the f32 shapes, the M7 build (feature `m7`, with
     // -C target-cpu=cortex-m7 for its double-precision FPU) the f64 ones.
     let scalar = if cfg!(feature = "m7") { "f64" } else { "f32" };
-    for (index, (shape, _, _)) in SHAPES.iter().enumerate() {
+    for (index, shape) in SHAPES.iter().enumerate() {
         if !shape.starts_with(scalar) {
             continue;
         }

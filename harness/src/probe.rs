@@ -40,22 +40,23 @@ fn fnv(hash: &mut u64, bytes: &[u8]) {
     }
 }
 
-/// The shapes probed: (name, ρ, m), each in f32 (the M4F's scalar) and
-/// f64 (the M7's double-precision FPU); l = 8 for the paper's shape, else
-/// the default 2·(2ρ + 2). Indices 0–5 are f32, 6–11 the same in f64.
-pub const SHAPES: [(&str, usize, usize); 12] = [
-    ("f32_r1_m2", 1, 2),
-    ("f32_r1_m4", 1, 4),
-    ("f32_r2_m3", 2, 3),
-    ("f32_r2_m6", 2, 6),
-    ("f32_r3_m4", 3, 4),
-    ("f32_r3_m8", 3, 8),
-    ("f64_r1_m2", 1, 2),
-    ("f64_r1_m4", 1, 4),
-    ("f64_r2_m3", 2, 3),
-    ("f64_r2_m6", 2, 6),
-    ("f64_r3_m4", 3, 4),
-    ("f64_r3_m8", 3, 8),
+/// The shapes probed, by name (`f32_r2_m3` = f32, ρ = 2, m = 3; the
+/// instantiation is [`run_shape`]'s), each in f32 (the M4F's scalar) and f64
+/// (the M7's double-precision FPU); l = 8 for the paper's shape, else the
+/// default 2·(2ρ + 2). Indices 0–5 are f32, 6–11 the same in f64.
+pub const SHAPES: [&str; 12] = [
+    "f32_r1_m2",
+    "f32_r1_m4",
+    "f32_r2_m3",
+    "f32_r2_m6",
+    "f32_r3_m4",
+    "f32_r3_m8",
+    "f64_r1_m2",
+    "f64_r1_m4",
+    "f64_r2_m3",
+    "f64_r2_m6",
+    "f64_r3_m4",
+    "f64_r3_m8",
 ];
 
 /// The paper's case 1 closed loop recorded on the host (the f64 paper
