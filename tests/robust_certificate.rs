@@ -1,8 +1,8 @@
 //! The noise-aware certificate (robust mode): its standard error of β̂ has
 //! the statistical meaning it states, checked against the truth by Monte
 //! Carlo; a window that does not fix the sign is never accepted; robust
-//! mode closes the loop on the conservative prior instead of holding an
-//! open loop on an unstable plant.
+//! mode then closes the loop inside the prior instead of holding an open
+//! loop on an unstable plant, and identifies β in closed loop.
 mod common;
 use common::*;
 use ddfl::core_ctl::{Mode, Model, PaperController, Phase, Refusal, Settings, Sign};
@@ -106,30 +106,39 @@ fn robust_mode_never_accepts_an_uncertain_sign() {
     }
 }
 
-/// A refused window in robust mode closes the loop on sign·β_max and says
-/// so; the refusal stays visible in the certificate's place.
+/// A refused window in robust mode does not hold an open loop: it says so,
+/// starts the closed loop from the window's β̂ clamped into the prior with
+/// the law on the upper confidence bound, and the closed-loop estimator then
+/// finds β. On the exact chain (α constant, no noise, β = 2) the dither's
+/// information fixes β̂ to well under 1 % within the 15 s of exploration
+/// (measured: the error is below 1e-6); the law's β converges to it from
+/// above, and y settles to the dither's tail response (|y| < 1e-3).
 #[test]
-fn a_refused_window_runs_on_the_conservative_prior() {
+fn a_refused_window_closes_the_loop_inside_the_prior_and_finds_beta() {
     let model = Model::<f64, 2, 3, 3>::new(T).unwrap();
     let mut plant = ExactPlant::<3>::new(&model, [0.1, 0.0, 0.5], BETA);
     let mut s = Settings::new(T, &[-20.0, -10.0]);
     s.l = Some(6); // square: no degree of freedom, so the sign cannot be certified
     s.mode = Mode::Robust;
     s.beta_sign = Some(Sign::Positive);
+    s.beta_min = 0.2;
     s.beta_max = Some(20.0);
     let mut ctl = PaperController::<f64>::new(&s).unwrap();
-    for _ in 0..400 {
+    for _ in 0..1500 {
         let out = ctl.step(plant.y());
         assert!(out.u.is_finite());
         plant.advance(out.u);
     }
     assert_eq!(ctl.phase(), Phase::Running);
     assert!(ctl.diagnostics().beta_from_prior);
-    assert_eq!(ctl.beta_hat(), Some(20.0));
     assert!(ctl.certificate().unwrap().beta_std_error().is_infinite());
+    let b = ctl.beta_hat().unwrap();
+    assert!((b - BETA).abs() < 0.01 * BETA, "closed-loop β̂ = {b}");
+    let law = ctl.beta_law().unwrap();
+    assert!(law >= b && law < 1.05 * BETA, "law's β = {law}");
     assert!(
         plant.y().abs() < 1e-3,
-        "held near 0 on the prior: y = {}",
+        "regulated in closed loop: y = {}",
         plant.y()
     );
     // Robust mode needs a sign and an upper bound; paper mode refuses as before.

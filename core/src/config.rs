@@ -4,8 +4,8 @@
 //! the controller's state ([`crate::controller`]).
 
 use crate::{
-    Acceptance, ConfigError, Excitation, Gains, Limits, Mode, Model, Real, Reference, SafeAction,
-    Settings, Sign,
+    Acceptance, ConfigError, Excitation, Gains, Limits, Mode, Model, ObserverModel, Real,
+    Reference, SafeAction, Settings, Sign,
 };
 
 /// The validated, immutable configuration of a controller of relative
@@ -28,6 +28,10 @@ pub struct Config<F, const RHO: usize, const N: usize, const M: usize> {
     /// Robust mode: the conservative β of the prior used when a window is
     /// refused (sign·β_max); `None` in paper mode.
     pub(crate) beta_prior: Option<F>,
+    /// Robust mode's Kalman-filter constants.
+    pub(crate) observer: ObserverModel<F, N>,
+    /// Robust mode's dither (a PRBS), `None` when off.
+    pub(crate) dither: Option<Excitation<F>>,
     /// Identification columns l.
     pub(crate) l: u16,
     /// rate·T, or +∞.
@@ -123,6 +127,26 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
             max_excitation_samples: s.max_excitation_samples,
         };
         acceptance.validate(l + RHO + 2)?;
+        let robust_ok = s.alpha_drift.is_finite()
+            && s.alpha_drift > F::zero()
+            && s.forgetting_time.is_finite()
+            && s.forgetting_time > F::from_f64(2.0) * t
+            && s.dither_amplitude.is_finite()
+            && s.dither_amplitude >= F::zero()
+            && s.dither_hold >= 1
+            && s.beta_accuracy.is_finite()
+            && s.beta_accuracy > F::zero()
+            && s.exploration_time.is_finite()
+            && s.exploration_time >= F::zero();
+        if !robust_ok {
+            return Err(ConfigError::Robust);
+        }
+        let dither = (s.dither_amplitude > F::zero()).then_some(Excitation::Prbs {
+            mean: F::zero(),
+            amplitude: s.dither_amplitude,
+            hold: s.dither_hold,
+        });
+        let observer = ObserverModel::new(s, beta_max);
         let model = Model::new(t)?;
         let rate_step = match limits.rate {
             Some(r) => r * t,
@@ -140,6 +164,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
             seed: s.seed,
             acceptance,
             beta_prior,
+            observer,
+            dither,
             // `l` ≤ MAX_COLUMNS < 2^16, checked above.
             l: l as u16,
             rate_step,

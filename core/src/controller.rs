@@ -2,8 +2,8 @@
 //! the per-sample entry points that firmware calls.
 
 use crate::{
-    Certificate, Config, ConfigError, ExcitationSource, Gains, Identification, Model, Real,
-    Reconstruction, Reference, Refusal, SafeAction, SampleFault, Settings, Window,
+    Certificate, Config, ConfigError, ExcitationSource, Gains, Identification, Model, Observer,
+    Real, Reconstruction, Reference, Refusal, SafeAction, SampleFault, Settings, Window,
 };
 
 /// The controller's phase.
@@ -72,6 +72,8 @@ enum Stage<F, const N: usize, const M: usize> {
         complete: bool,
     },
     Running(Reconstruction<F, N, M>),
+    /// Robust mode's closed loop: the Kalman filter on the extended chain.
+    Observing(Observer<F, N>),
     Refused(Refusal),
 }
 
@@ -253,6 +255,20 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
                     (None, Some(SampleFault::Anomaly), None)
                 }
             }
+            (Stage::Observing(o), Ok(y)) => {
+                let u = o.law_value(y);
+                if u.is_finite() {
+                    (Some(u), None, Some(y))
+                } else {
+                    (None, Some(SampleFault::Anomaly), None)
+                }
+            }
+            // Robust mode: a missing output is a prediction step, and the
+            // law runs on the prediction.
+            (Stage::Observing(o), Err(f)) => {
+                let u = o.law_predicted();
+                (u.is_finite().then_some(u), Some(f), None)
+            }
             (_, Ok(y)) => (None, None, Some(y)),
             (_, Err(f)) => (None, Some(f), None),
         };
@@ -325,6 +341,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         // caller's frame holds no copy of it.
         match self.state.stage {
             Stage::Running(_) => self.update_running(),
+            Stage::Observing(_) => self.update_observing(),
             Stage::Exciting { complete: true, .. } => self.hand_over(),
             _ => self.update_identifying(),
         }
@@ -370,6 +387,59 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             }
             self.state.window.push(y, p.u);
             r.prepare(&self.config.model, &self.state.window);
+        }
+        Output {
+            u: p.u,
+            phase: self.phase(),
+            estimate,
+            fault,
+        }
+    }
+
+    /// [`Controller::update`] in robust mode's closed loop: the filter's
+    /// correction (or prediction only, for a missing output), one Riccati
+    /// step until the gain has settled, the prediction of the next sample.
+    #[inline(never)]
+    fn update_observing(&mut self) -> Output<F, RHO> {
+        let p = self.take_pending();
+        let mut fault = p.fault;
+        let mut estimate = None;
+        let y = if fault.is_none() { p.y } else { None };
+        self.state.window.push(y, p.u);
+        if let Stage::Observing(o) = &mut self.state.stage {
+            let om = &self.config.observer;
+            let d_next = match &self.config.dither {
+                Some(d) => self.state.source.next_sample(d) * o.dither_scale,
+                None => F::zero(),
+            };
+            let d = o.dither;
+            o.update(om, y, p.u, d, d_next);
+            let x = o.estimate(om);
+            if x.iter().all(|v| v.is_finite()) && o.pre.is_finite() && o.w.is_finite() {
+                if y.is_some() {
+                    let mut xi = [F::zero(); RHO];
+                    for (a, b) in xi.iter_mut().zip(x.iter()) {
+                        *a = *b;
+                    }
+                    estimate = Some(Estimate {
+                        xi,
+                        alpha: x[N - 1],
+                    });
+                }
+            } else {
+                // Start the filter afresh from the window (bounded, O(N²·M)).
+                fault = Some(SampleFault::Anomaly);
+                let d = &mut self.state.diagnostics;
+                d.anomalies = d.anomalies.saturating_add(1);
+                d.anomaly_latched = true;
+                let start = crate::observer::Start {
+                    beta: o.beta_law,
+                    beta_variance: om.beta_max * om.beta_max,
+                    residual_variance: o.r * om.unit * om.residual_per_sigma2,
+                };
+                let (q, c) = law_coefficients(&self.config, F::one());
+                *o = Observer::start(om, &self.config.model, &self.state.window, start, (&q, c));
+            }
         }
         Output {
             u: p.u,
@@ -440,7 +510,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
                     *next_u = self.state.source.next_sample(&self.config.excitation);
                 }
             }
-            Stage::Running(_) | Stage::Refused(_) => {}
+            Stage::Running(_) | Stage::Observing(_) | Stage::Refused(_) => {}
         }
     }
 
@@ -498,11 +568,65 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     /// of the next sample prepared.
     #[inline(never)]
     fn fold(&mut self, beta_hat: F) {
-        let (q, c) = law_coefficients(&self.config, beta_hat);
+        let (q, c) = if self.config.beta_prior.is_some() {
+            law_coefficients(&self.config, F::one())
+        } else {
+            law_coefficients(&self.config, beta_hat)
+        };
+        if self.config.beta_prior.is_some() {
+            let start = self.robust_start(beta_hat);
+            self.state.stage = Stage::Observing(Observer::start(
+                &self.config.observer,
+                &self.config.model,
+                &self.state.window,
+                start,
+                (&q, c),
+            ));
+            return;
+        }
         self.state.stage = Stage::Running(Reconstruction::empty());
         if let Stage::Running(r) = &mut self.state.stage {
             r.init(&self.config.model, beta_hat, &q, c);
             r.prepare(&self.config.model, &self.state.window);
+        }
+    }
+
+    /// Robust mode's start of the filter: an accepted window's β̂ and its
+    /// statistical variance; for a refused window, its β̂ clamped into the
+    /// prior with the window's variance (the prior's width when that is not
+    /// finite). The residual variance sets the noise gain.
+    fn robust_start(&self, beta_hat: F) -> crate::observer::Start<F> {
+        let om = &self.config.observer;
+        let (b, var, res) = match self.state.certificate {
+            Some(c) => (c.beta_hat, c.beta_variance, c.noise_variance),
+            None => (beta_hat, F::infinity(), F::infinity()),
+        };
+        let wide = om.beta_max * om.beta_max;
+        if !self.state.diagnostics.beta_from_prior {
+            return crate::observer::Start {
+                beta: beta_hat,
+                beta_variance: if var.is_finite() { var } else { wide },
+                residual_variance: res,
+            };
+        }
+        let signed = b * om.sign;
+        let m = if signed.is_finite() && signed > om.beta_min {
+            if signed < om.beta_max {
+                signed
+            } else {
+                om.beta_max
+            }
+        } else {
+            om.beta_min
+        };
+        crate::observer::Start {
+            beta: m * om.sign,
+            beta_variance: if var.is_finite() && var < wide {
+                var
+            } else {
+                wide
+            },
+            residual_variance: res,
         }
     }
 
@@ -556,6 +680,11 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     }
 
     fn refold(&mut self) {
+        if let Stage::Observing(o) = &mut self.state.stage {
+            let (q, c) = law_coefficients(&self.config, F::one());
+            o.set_law(&self.config.observer, &q, c);
+            o.prepare();
+        }
         if let Stage::Running(r) = &mut self.state.stage {
             let (q, c) = law_coefficients(&self.config, r.beta_hat);
             r.fold_law(&self.config.model, &q, c);
@@ -569,6 +698,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             Stage::Exciting { .. } => Phase::Exciting,
             Stage::Running(r) if r.ready => Phase::Running,
             Stage::Running(_) => Phase::Recovering,
+            Stage::Observing(_) => Phase::Running,
             Stage::Refused(r) => Phase::Refused(*r),
         }
     }
@@ -577,6 +707,46 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     pub fn beta_hat(&self) -> Option<F> {
         match &self.state.stage {
             Stage::Running(r) => Some(r.beta_hat),
+            Stage::Observing(o) => Some(o.beta_estimate(&self.config.observer)),
+            _ => None,
+        }
+    }
+
+    /// Robust mode: the measurement-noise level σ̂ (units of y) the filter
+    /// was set from — the identification window's residual, floored by
+    /// `y_resolution`/√12.
+    pub fn noise_level(&self) -> Option<F> {
+        match &self.state.stage {
+            Stage::Observing(o) => {
+                let om = &self.config.observer;
+                Some((o.r * om.unit).root())
+            }
+            _ => None,
+        }
+    }
+
+    /// Robust mode: the Kalman gain in force on the unscaled extended state
+    /// (ξ̂₁ … ξ̂_ρ, c), and whether it has settled.
+    pub fn filter_gain(&self) -> Option<([F; N], bool)> {
+        match &self.state.stage {
+            Stage::Observing(o) => {
+                let mut g = o.gain;
+                for (x, s) in g.iter_mut().zip(self.config.observer.inv_t_pow.iter()) {
+                    *x = *x * *s;
+                }
+                Some((g, o.frozen))
+            }
+            _ => None,
+        }
+    }
+
+    /// The β the law divides by: β̂ in paper mode; in robust mode the
+    /// filter's upper confidence bound clamped into the prior (see
+    /// [`Settings::mode`]), which approaches β̂ as its standard error shrinks.
+    pub fn beta_law(&self) -> Option<F> {
+        match &self.state.stage {
+            Stage::Running(r) => Some(r.beta_hat),
+            Stage::Observing(o) => Some(o.beta_law),
             _ => None,
         }
     }

@@ -41,6 +41,9 @@ pub enum ConfigError {
     /// The prior on β is inconsistent: `beta_max` not finite or not above
     /// `beta_min`, or robust mode without a declared sign or a `beta_max`.
     Prior,
+    /// A robust-mode setting is invalid: `alpha_drift` not finite and
+    /// > 0, or a dither amplitude not finite and ≥ 0, or a dither hold of 0.
+    Robust,
     /// The estimator's pseudo-inverse (OᵀO)⁻¹Oᵀ could not be formed (a
     /// vanishing pivot of the Vandermonde factor; not reachable for
     /// m ≥ ρ + 1, reported rather than assumed).
@@ -61,6 +64,7 @@ impl fmt::Display for ConfigError {
             Self::BetaMin => "beta_min must be finite and > 0",
             Self::Acceptance => "identification thresholds must be finite and > 0 (rank tolerance < 1, timeout >= l + rho + 2)",
             Self::Columns => "identification columns l must be in 2 rho + 2 ..= 60000",
+            Self::Robust => "robust mode needs a finite alpha_drift > 0, a forgetting_time > 2T, a finite dither_amplitude >= 0, a dither_hold >= 1, a beta_accuracy > 0 and an exploration_time >= 0",
             Self::Model => "the estimator's pseudo-inverse could not be formed",
             Self::Prior => "the prior needs beta_min < beta_max (finite); robust mode needs beta_sign and beta_max",
         })

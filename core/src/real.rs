@@ -26,7 +26,32 @@ pub trait Real:
     /// software call on the Cortex-M4F anyway and a call forces its callers
     /// to save floating-point registers. `f64`: libm's `sqrt`.
     fn root(self) -> Self;
+    /// 1/n! from a constant table (n ≤ 16; 0 beyond): no conversion and no
+    /// division at run time.
+    fn inv_factorial(n: usize) -> Self;
 }
+
+/// 1/n!, n = 0..=16, in f64 (evaluated at compile time).
+const INV_FACTORIAL_F64: [f64; 17] = {
+    let mut t = [1.0f64; 17];
+    let mut n = 1;
+    while n < 17 {
+        t[n] = t[n - 1] / n as f64;
+        n += 1;
+    }
+    t
+};
+
+/// The same table rounded to f32.
+const INV_FACTORIAL_F32: [f32; 17] = {
+    let mut t = [1.0f32; 17];
+    let mut n = 0;
+    while n < 17 {
+        t[n] = INV_FACTORIAL_F64[n] as f32;
+        n += 1;
+    }
+    t
+};
 
 /// Correctly rounded √x of an `f32` in integer arithmetic: fdlibm's
 /// `e_sqrtf.c` in round-to-nearest, with the subnormal normalization done
@@ -108,6 +133,10 @@ impl Real for f32 {
     fn root(self) -> Self {
         sqrt_f32(self)
     }
+    #[inline(always)]
+    fn inv_factorial(n: usize) -> Self {
+        INV_FACTORIAL_F32.get(n).copied().unwrap_or(0.0)
+    }
 }
 
 impl Real for f64 {
@@ -130,5 +159,9 @@ impl Real for f64 {
     #[inline(always)]
     fn root(self) -> Self {
         libm::sqrt(self)
+    }
+    #[inline(always)]
+    fn inv_factorial(n: usize) -> Self {
+        INV_FACTORIAL_F64.get(n).copied().unwrap_or(0.0)
     }
 }

@@ -143,6 +143,41 @@ pub struct Settings<F> {
     /// conservative start it is.
     #[cfg_attr(feature = "serde", serde(default))]
     pub beta_max: Option<F>,
+    /// Robust mode: intensity q of the random walk that the Kalman filter
+    /// assumes for α (E\[(α(t+h) − α(t))²\] = q·h, in (units of α)²/s;
+    /// `> 0`). Larger tracks a faster-changing α at a higher noise gain.
+    /// Default 3.
+    #[cfg_attr(feature = "serde", serde(default = "default_alpha_drift"))]
+    pub alpha_drift: F,
+    /// Robust mode: the memory of the closed-loop estimator of β, in
+    /// seconds (forgetting factor λ = 1 − T/forgetting_time; `> 2T`): data
+    /// older than this weigh less than 1/e, so β may drift on this scale.
+    /// Default 60 s.
+    #[cfg_attr(feature = "serde", serde(default = "default_forgetting_time"))]
+    pub forgetting_time: F,
+    /// Robust mode: amplitude of the dither added to the closed-loop input,
+    /// a PRBS of ±`dither_amplitude` (units of u; `≥ 0`, 0 = off) that keeps
+    /// the closed-loop data informative about β (the paper's excitation has
+    /// σ = 1). Default 1; scaled down as β̂ becomes known (see
+    /// `beta_accuracy`, `exploration_time`).
+    #[cfg_attr(feature = "serde", serde(default = "default_dither_amplitude"))]
+    pub dither_amplitude: F,
+    /// Robust mode: the relative standard error of β̂ the closed-loop
+    /// estimator aims at (`> 0`): the dither has its full amplitude until
+    /// β̂ is known to this, then shrinks in proportion to the standard
+    /// error. Default 0.005.
+    #[cfg_attr(feature = "serde", serde(default = "default_beta_accuracy"))]
+    pub beta_accuracy: F,
+    /// Robust mode: seconds of closed-loop operation with the full dither
+    /// (`≥ 0`; counted up to 65,535 samples); afterwards the dither drops to
+    /// a tenth, so that the identification's excitation costs little in
+    /// steady state. Default 15 s.
+    #[cfg_attr(feature = "serde", serde(default = "default_exploration_time"))]
+    pub exploration_time: F,
+    /// Robust mode: samples per dither bit (its spectrum: ≥ 1; longer
+    /// holds move the dither's power to lower frequencies). Default 5.
+    #[cfg_attr(feature = "serde", serde(default = "default_dither_hold"))]
+    pub dither_hold: u16,
     /// Resolution of the measurement y (e.g. one ADC step) used in the
     /// certificate's rounding term; `0`: only the scalar type's rounding.
     #[cfg_attr(feature = "serde", serde(default = "zero"))]
@@ -184,6 +219,24 @@ fn default_beta_min<F: Real>() -> F {
 fn default_max_error_bound<F: Real>() -> F {
     F::from_f64(0.05)
 }
+fn default_alpha_drift<F: Real>() -> F {
+    F::from_f64(3.0)
+}
+fn default_forgetting_time<F: Real>() -> F {
+    F::from_f64(60.0)
+}
+fn default_dither_amplitude<F: Real>() -> F {
+    F::from_f64(1.0)
+}
+fn default_beta_accuracy<F: Real>() -> F {
+    F::from_f64(0.005)
+}
+fn default_exploration_time<F: Real>() -> F {
+    F::from_f64(15.0)
+}
+fn default_dither_hold() -> u16 {
+    5
+}
 fn default_max_excitation() -> u32 {
     1000
 }
@@ -214,6 +267,12 @@ impl<F: Real> Settings<F> {
             beta_sign: None,
             beta_min: default_beta_min(),
             beta_max: None,
+            alpha_drift: default_alpha_drift(),
+            forgetting_time: default_forgetting_time(),
+            dither_amplitude: default_dither_amplitude(),
+            dither_hold: default_dither_hold(),
+            beta_accuracy: default_beta_accuracy(),
+            exploration_time: default_exploration_time(),
             y_resolution: F::zero(),
             max_error_bound: default_max_error_bound(),
             rank_tolerance: None,
@@ -252,6 +311,12 @@ impl<F: Real> Settings<F> {
             beta_sign: self.beta_sign,
             beta_min: c(self.beta_min),
             beta_max: self.beta_max.map(c),
+            alpha_drift: c(self.alpha_drift),
+            forgetting_time: c(self.forgetting_time),
+            dither_amplitude: c(self.dither_amplitude),
+            dither_hold: self.dither_hold,
+            beta_accuracy: c(self.beta_accuracy),
+            exploration_time: c(self.exploration_time),
             y_resolution: c(self.y_resolution),
             max_error_bound: c(self.max_error_bound),
             rank_tolerance: self.rank_tolerance.map(c),

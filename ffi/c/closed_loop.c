@@ -18,17 +18,19 @@ static int failures = 0;
     } while (0)
 
 static void layout(void) {
-    const size_t c[20] = {
+    const size_t c[24] = {
         sizeof(ddfl_config_f32), offsetof(ddfl_config_f32, seed), offsetof(ddfl_config_f32, max_excitation_samples),
         offsetof(ddfl_config_f32, l), offsetof(ddfl_config_f32, rank_tolerance), offsetof(ddfl_config_f32, beta_max),
+        offsetof(ddfl_config_f32, dither_hold),
         sizeof(ddfl_config_f64), offsetof(ddfl_config_f64, seed), offsetof(ddfl_config_f64, max_excitation_samples),
         offsetof(ddfl_config_f64, l), offsetof(ddfl_config_f64, rank_tolerance), offsetof(ddfl_config_f64, beta_max),
+        offsetof(ddfl_config_f64, dither_hold),
         sizeof(ddfl_status_f32), offsetof(ddfl_status_f32, beta_hat), offsetof(ddfl_status_f32, anomaly_latched),
-        offsetof(ddfl_status_f32, beta_from_prior),
+        offsetof(ddfl_status_f32, beta_from_prior), offsetof(ddfl_status_f32, noise_level),
         sizeof(ddfl_status_f64), offsetof(ddfl_status_f64, beta_hat), offsetof(ddfl_status_f64, anomaly_latched),
-        offsetof(ddfl_status_f64, beta_from_prior),
+        offsetof(ddfl_status_f64, beta_from_prior), offsetof(ddfl_status_f64, noise_level),
     };
-    for (uint32_t i = 0; i < 20; i++)
+    for (uint32_t i = 0; i < 24; i++)
         CHECK(c[i] == ddfl_abi_layout(i), "layout entry %u: C %zu, Rust %zu", i, c[i], ddfl_abi_layout(i));
     CHECK(ddfl_f32_r1_size() <= sizeof(ddfl_f32_r1), "f32_r1 storage");
     CHECK(ddfl_f32_r2_size() <= sizeof(ddfl_f32_r2), "f32_r2 storage");

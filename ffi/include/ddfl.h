@@ -80,7 +80,13 @@ extern "C" {
     F y_resolution;       /* resolution of y for the certificate; 0: none */   \
     F rank_tolerance;     /* certificate rank tolerance; <= 0: default */    \
     int32_t mode;         /* 0: the paper's method, 1: robust */              \
-    F beta_max;           /* prior upper bound on |beta|; <= 0: none */
+    F beta_max;           /* prior upper bound on |beta|; <= 0: none */      \
+    F alpha_drift;        /* robust: intensity of alpha's random walk */      \
+    F forgetting_time;    /* robust: memory of the closed-loop beta estimator, s */ \
+    F beta_accuracy;      /* robust: relative SE of beta_hat the dither aims at */ \
+    F exploration_time;   /* robust: seconds of full dither after hand-over */ \
+    F dither_amplitude;   /* robust: PRBS dither amplitude; 0: off */         \
+    uint32_t dither_hold; /* robust: samples per dither bit */
 
 typedef struct ddfl_config_f32 { DDFL_CONFIG_FIELDS(float) } ddfl_config_f32;
 typedef struct ddfl_config_f64 { DDFL_CONFIG_FIELDS(double) } ddfl_config_f64;
@@ -99,7 +105,9 @@ typedef struct ddfl_config_f64 { DDFL_CONFIG_FIELDS(double) } ddfl_config_f64;
     F beta_hat;           /* NaN until identified */                           \
     uint32_t rejected, missed, anomalies, saturated;                           \
     int32_t anomaly_latched;                                                   \
-    int32_t beta_from_prior; /* robust: window refused, running on sign*beta_max */
+    int32_t beta_from_prior; /* robust: window refused, started inside the prior */ \
+    F beta_law;           /* the beta the law divides by; NaN until running */ \
+    F noise_level;        /* robust: estimated noise sigma of y; NaN otherwise */
 
 typedef struct ddfl_status_f32 { DDFL_STATUS_FIELDS(float) } ddfl_status_f32;
 typedef struct ddfl_status_f64 { DDFL_STATUS_FIELDS(double) } ddfl_status_f64;
@@ -125,12 +133,12 @@ int32_t ddfl_f64_config_default(ddfl_config_f64 *cfg, double sample_period);
     int32_t NAME##_set_reference(NAME *c, const F *ref);   /* rho + 1 values */ \
     int32_t NAME##_restart_excitation(NAME *c);
 
-#define DDFL_F32_R1_SIZE 408
-#define DDFL_F32_R2_SIZE 552
-#define DDFL_F32_R3_SIZE 720
-#define DDFL_F64_R1_SIZE 752
-#define DDFL_F64_R2_SIZE 1024
-#define DDFL_F64_R3_SIZE 1376
+#define DDFL_F32_R1_SIZE 592
+#define DDFL_F32_R2_SIZE 800
+#define DDFL_F32_R3_SIZE 1064
+#define DDFL_F64_R1_SIZE 1112
+#define DDFL_F64_R2_SIZE 1528
+#define DDFL_F64_R3_SIZE 2056
 
 DDFL_VARIANT(ddfl_f32_r1, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R1_SIZE)
 DDFL_VARIANT(ddfl_f32_r2, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R2_SIZE)
@@ -141,8 +149,9 @@ DDFL_VARIANT(ddfl_f64_r3, double, ddfl_config_f64, ddfl_status_f64, DDFL_F64_R3_
 
 /* Layout self-check: sizes and offsets of the structs above as Rust lays
  * them out (index order: config_f32 size, .seed, .max_excitation_samples,
- * .l, .rank_tolerance, .beta_max; config_f64 ...; status_f32 size,
- * .beta_hat, .anomaly_latched, .beta_from_prior; status_f64 ...). */
+ * .l, .rank_tolerance, .beta_max, .dither_hold; config_f64 ...; status_f32
+ * size, .beta_hat, .anomaly_latched, .beta_from_prior, .noise_level;
+ * status_f64 ...). */
 size_t ddfl_abi_layout(uint32_t index);
 
 #ifdef __cplusplus

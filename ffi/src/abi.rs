@@ -34,6 +34,7 @@ pub fn config_error_code(e: ConfigError) -> i32 {
         ConfigError::Columns => 10,
         ConfigError::Model => 11,
         ConfigError::Prior => 12,
+        ConfigError::Robust => 13,
     }
 }
 
@@ -97,6 +98,18 @@ pub struct DdflConfig<F> {
     pub mode: i32,
     /// The prior's upper bound on |β| (≤ 0: none).
     pub beta_max: F,
+    /// Robust mode: intensity of α's random walk in the Kalman filter.
+    pub alpha_drift: F,
+    /// Robust mode: memory of the closed-loop β estimator (s).
+    pub forgetting_time: F,
+    /// Robust mode: relative standard error of β̂ the dither aims at.
+    pub beta_accuracy: F,
+    /// Robust mode: seconds of full dither after the hand-over.
+    pub exploration_time: F,
+    /// Robust mode: dither amplitude (0: off).
+    pub dither_amplitude: F,
+    /// Robust mode: samples per dither bit.
+    pub dither_hold: u32,
 }
 
 /// `ddfl_status_f32` / `ddfl_status_f64`: the latest sample's result.
@@ -132,9 +145,15 @@ pub struct DdflStatus<F> {
     pub saturated: u32,
     /// 1 if an anomaly has been latched.
     pub anomaly_latched: i32,
-    /// Robust mode: 1 if the last window was refused and the loop runs on
-    /// the conservative prior β̂ = sign·beta_max.
+    /// Robust mode: 1 if the last window was refused (the loop then
+    /// started from the window's β̂ clamped into the prior).
     pub beta_from_prior: i32,
+    /// The β the law divides by (robust mode: the accepted upper confidence
+    /// bound; NaN until running).
+    pub beta_law: F,
+    /// Robust mode: the measurement-noise level σ̂ the filter runs on (NaN
+    /// otherwise).
+    pub noise_level: F,
 }
 
 const MAGIC: u32 = 0xDDF1_C0DE;
@@ -213,6 +232,12 @@ pub fn from_settings<F: Real>(s: &Settings<F>) -> DdflConfig<F> {
             Mode::Robust => 1,
         },
         beta_max: s.beta_max.unwrap_or(F::zero()),
+        alpha_drift: s.alpha_drift,
+        forgetting_time: s.forgetting_time,
+        beta_accuracy: s.beta_accuracy,
+        exploration_time: s.exploration_time,
+        dither_amplitude: s.dither_amplitude,
+        dither_hold: u32::from(s.dither_hold),
     }
 }
 
@@ -274,6 +299,12 @@ pub fn to_settings<F: Real, const RHO: usize>(c: &DdflConfig<F>) -> Result<Setti
     };
     s.beta_max = positive_or_none(c.beta_max);
     s.max_excitation_samples = c.max_excitation_samples;
+    s.alpha_drift = c.alpha_drift;
+    s.forgetting_time = c.forgetting_time;
+    s.beta_accuracy = c.beta_accuracy;
+    s.exploration_time = c.exploration_time;
+    s.dither_amplitude = c.dither_amplitude;
+    s.dither_hold = u16::try_from(c.dither_hold).map_err(|_| DDFL_E_FIELD)?;
     Ok(s)
 }
 
@@ -315,6 +346,8 @@ fn status<F: Real, const RHO: usize, const N: usize, const M: usize>(
         saturated: d.saturated,
         anomaly_latched: i32::from(d.anomaly_latched),
         beta_from_prior: i32::from(d.beta_from_prior),
+        beta_law: c.beta_law().unwrap_or(F::nan()),
+        noise_level: c.noise_level().unwrap_or(F::nan()),
     };
     if let Some(o) = s.last {
         st.fault = match o.fault {
@@ -593,7 +626,7 @@ variant!(
     1,
     2,
     2,
-    DDFL_F32_R1_SIZE = 408,
+    DDFL_F32_R1_SIZE = 592,
     ddfl_f32_r1_size,
     ddfl_f32_r1_init,
     ddfl_f32_r1_step,
@@ -609,7 +642,7 @@ variant!(
     2,
     3,
     3,
-    DDFL_F32_R2_SIZE = 552,
+    DDFL_F32_R2_SIZE = 800,
     ddfl_f32_r2_size,
     ddfl_f32_r2_init,
     ddfl_f32_r2_step,
@@ -625,7 +658,7 @@ variant!(
     3,
     4,
     4,
-    DDFL_F32_R3_SIZE = 720,
+    DDFL_F32_R3_SIZE = 1064,
     ddfl_f32_r3_size,
     ddfl_f32_r3_init,
     ddfl_f32_r3_step,
@@ -641,7 +674,7 @@ variant!(
     1,
     2,
     2,
-    DDFL_F64_R1_SIZE = 752,
+    DDFL_F64_R1_SIZE = 1112,
     ddfl_f64_r1_size,
     ddfl_f64_r1_init,
     ddfl_f64_r1_step,
@@ -657,7 +690,7 @@ variant!(
     2,
     3,
     3,
-    DDFL_F64_R2_SIZE = 1024,
+    DDFL_F64_R2_SIZE = 1528,
     ddfl_f64_r2_size,
     ddfl_f64_r2_init,
     ddfl_f64_r2_step,
@@ -673,7 +706,7 @@ variant!(
     3,
     4,
     4,
-    DDFL_F64_R3_SIZE = 1376,
+    DDFL_F64_R3_SIZE = 2056,
     ddfl_f64_r3_size,
     ddfl_f64_r3_init,
     ddfl_f64_r3_step,
@@ -715,27 +748,31 @@ pub unsafe extern "C" fn ddfl_f64_config_default(cfg: *mut DdflConfig<f64>, t: f
 
 /// Sizes and field offsets of the C structs, in the order of
 /// `ddfl_abi_layout`'s index (see `include/ddfl.h`).
-pub const LAYOUT: [usize; 20] = [
+pub const LAYOUT: [usize; 24] = [
     size_of::<DdflConfig<f32>>(),
     core::mem::offset_of!(DdflConfig<f32>, seed),
     core::mem::offset_of!(DdflConfig<f32>, max_excitation_samples),
     core::mem::offset_of!(DdflConfig<f32>, l),
     core::mem::offset_of!(DdflConfig<f32>, rank_tolerance),
     core::mem::offset_of!(DdflConfig<f32>, beta_max),
+    core::mem::offset_of!(DdflConfig<f32>, dither_hold),
     size_of::<DdflConfig<f64>>(),
     core::mem::offset_of!(DdflConfig<f64>, seed),
     core::mem::offset_of!(DdflConfig<f64>, max_excitation_samples),
     core::mem::offset_of!(DdflConfig<f64>, l),
     core::mem::offset_of!(DdflConfig<f64>, rank_tolerance),
     core::mem::offset_of!(DdflConfig<f64>, beta_max),
+    core::mem::offset_of!(DdflConfig<f64>, dither_hold),
     size_of::<DdflStatus<f32>>(),
     core::mem::offset_of!(DdflStatus<f32>, beta_hat),
     core::mem::offset_of!(DdflStatus<f32>, anomaly_latched),
     core::mem::offset_of!(DdflStatus<f32>, beta_from_prior),
+    core::mem::offset_of!(DdflStatus<f32>, noise_level),
     size_of::<DdflStatus<f64>>(),
     core::mem::offset_of!(DdflStatus<f64>, beta_hat),
     core::mem::offset_of!(DdflStatus<f64>, anomaly_latched),
     core::mem::offset_of!(DdflStatus<f64>, beta_from_prior),
+    core::mem::offset_of!(DdflStatus<f64>, noise_level),
 ];
 
 /// Entry `index` of [`LAYOUT`] (0 past the end): lets a C program check

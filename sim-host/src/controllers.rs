@@ -55,6 +55,11 @@ pub struct StepReport {
     pub alpha_hat: Option<f64>,
     /// β̂ once identified.
     pub beta_hat: Option<f64>,
+    /// The β the law divides by (robust mode: the gated upper confidence
+    /// bound; paper mode: β̂).
+    pub beta_law: Option<f64>,
+    /// Robust mode: the estimated measurement-noise level σ̂.
+    pub noise_level: Option<f64>,
     /// The fault of this sample.
     pub fault: Option<SampleFault>,
     /// Wall time of the controller call itself, ns.
@@ -261,6 +266,7 @@ fn config_error(e: ConfigError, spec: &DdflSpec) -> String {
         ConfigError::Columns => "l",
         ConfigError::Model => "m",
         ConfigError::Prior => "beta_max/beta_sign/mode",
+        ConfigError::Robust => "alpha_drift/forgetting_time/dither_amplitude/dither_hold",
     };
     format!("controller.{field}: {e}")
 }
@@ -313,6 +319,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Ddfl<F, RHO, N, 
             xi_hat,
             alpha_hat,
             beta_hat: self.ctl.beta_hat().map(Real::to_f64),
+            beta_law: self.ctl.beta_law().map(Real::to_f64),
+            noise_level: self.ctl.noise_level().map(Real::to_f64),
             fault: out.fault,
             ns,
             beta_error_bound: self.ctl.certificate().map(|c| c.error_bound.to_f64()),

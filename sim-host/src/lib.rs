@@ -13,6 +13,7 @@ pub mod cli;
 pub mod controllers;
 pub mod integrate;
 pub mod metrics;
+pub mod noise_study;
 pub mod plant;
 pub mod plants;
 pub mod reliability;

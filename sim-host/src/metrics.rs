@@ -63,6 +63,9 @@ pub struct Metrics {
     pub beta_from_prior: bool,
     /// β̂ (NaN without identification).
     pub beta_hat: f64,
+    /// The β the law divided by at the end (robust mode: the accepted,
+    /// gated value; paper mode: β̂). NaN without identification.
+    pub beta_law: f64,
     /// The plant's β at the final state (NaN if the plant does not know it).
     pub beta_true: f64,
     /// RMS of u(k) − u(k−1) over the last third of the run.
@@ -124,6 +127,7 @@ impl Metrics {
                 .is_some_and(|x| x.rep.refusal.is_some() || x.rep.beta_from_prior),
             beta_from_prior: r.last().is_some_and(|x| x.rep.beta_from_prior),
             beta_hat: r.last().and_then(|x| x.rep.beta_hat).unwrap_or(f64::NAN),
+            beta_law: r.last().and_then(|x| x.rep.beta_law).unwrap_or(f64::NAN),
             beta_true: r.last().map_or(f64::NAN, |x| x.truth.beta),
             chatter: if du.is_empty() {
                 f64::NAN

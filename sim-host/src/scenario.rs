@@ -420,6 +420,15 @@ impl Scenario {
         self.run_one(Role::Ddfl, ctl.as_mut())
     }
 
+    /// Runs `ctl` (any controller) on this scenario's plant and loop, as `role`.
+    pub fn run_with(
+        &self,
+        role: Role,
+        ctl: &mut dyn SampledController,
+    ) -> Result<RunResult, String> {
+        self.run_one(role, ctl)
+    }
+
     fn run_one(&self, role: Role, ctl: &mut dyn SampledController) -> Result<RunResult, String> {
         let (plant, z0) = self.plant.build()?;
         let trace = simulate(plant.as_ref(), ctl, &z0, &self.loop_options());
