@@ -1,4 +1,5 @@
-//! Runs the paper's case 1 through the core, in f64 and then in f32, one
+//! Runs the paper's case 1 through the core, in f64 and then in f32 (paper
+//! mode, then robust mode as a user configures it), one
 //! `step` call per sample via `ddfl_probe_step_f64` / `ddfl_probe_step_f32`,
 //! and writes the scalar and phase of every call to
 //! `instructions_phases.txt`. Under callgrind with
@@ -9,7 +10,7 @@
 //!
 //! A sample reported missed every 97 samples after 5 s, and NaN bursts at
 //! 6 s exercise the fault path.
-use ddfl::core_ctl::{Output, PaperController, Phase, Real, Settings};
+use ddfl::core_ctl::{Mode, Output, PaperController, Phase, Real, Settings, Sign};
 use ddfl::sim::integrate::Rk4;
 use ddfl::sim::plant::Plant;
 use ddfl::sim::plants::PaperPlant;
@@ -75,12 +76,27 @@ fn paper<F: Real>(t: f64) -> Settings<F> {
     s
 }
 
+/// Robust mode as a user configures it (sign, prior; m = 3, l left out).
+fn robust<F: Real>(t: f64) -> Settings<F> {
+    let mut s = paper::<F>(t);
+    s.l = None;
+    s.mode = Mode::Robust;
+    s.beta_sign = Some(Sign::Positive);
+    s.beta_min = F::from_f64(0.2);
+    s.beta_max = Some(F::from_f64(20.0));
+    s
+}
+
 fn main() {
     let mut phases = Vec::new();
     let mut c64 = PaperController::<f64>::new(&paper(0.02)).unwrap();
     run(|y| ddfl_probe_step_f64(&mut c64, y), "f64", &mut phases);
     let mut c32 = PaperController::<f32>::new(&paper(0.02)).unwrap();
     run(|y| ddfl_probe_step_f32(&mut c32, y), "f32", &mut phases);
+    let mut r64 = PaperController::<f64>::new(&robust(0.02)).unwrap();
+    run(|y| ddfl_probe_step_f64(&mut r64, y), "robust_f64", &mut phases);
+    let mut r32 = PaperController::<f32>::new(&robust(0.02)).unwrap();
+    run(|y| ddfl_probe_step_f32(&mut r32, y), "robust_f32", &mut phases);
     let mut f = std::fs::File::create("instructions_phases.txt").unwrap();
     for p in phases {
         writeln!(f, "{p}").unwrap();

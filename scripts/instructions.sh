@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Deterministic instruction counts per `step` call, per phase, for the
-# paper's case 1 (rho = 2, m = 3, l = 8, f64 and f32): valgrind's callgrind dumps the
+# paper's case 1 (rho = 2, m = 3, l = 8, f64 and f32; then robust mode, l = 12): valgrind's callgrind dumps the
 # counters after every call of the probe function.
 #   bash scripts/instructions.sh
 set -euo pipefail
@@ -32,7 +32,7 @@ if len(counts) != len(phases):
     sys.exit(f"got {len(counts)} dumps for {len(phases)} calls")
 print("| scalar | phase | calls | median instructions | max instructions |")
 print("|---|---|---|---|---|")
-for scalar in ["f64", "f32"]:
+for scalar in ["f64", "f32", "robust_f64", "robust_f32"]:
     for p in ["excitation", "handover", "running", "fault", "refused"]:
         c = [n for n, q in zip(counts, phases) if q == f"{scalar}:{p}"]
         if c:
