@@ -94,9 +94,17 @@ fn main() {
     let mut c32 = PaperController::<f32>::new(&paper(0.02)).unwrap();
     run(|y| ddfl_probe_step_f32(&mut c32, y), "f32", &mut phases);
     let mut r64 = PaperController::<f64>::new(&robust(0.02)).unwrap();
-    run(|y| ddfl_probe_step_f64(&mut r64, y), "robust_f64", &mut phases);
+    run(
+        |y| ddfl_probe_step_f64(&mut r64, y),
+        "robust_f64",
+        &mut phases,
+    );
     let mut r32 = PaperController::<f32>::new(&robust(0.02)).unwrap();
-    run(|y| ddfl_probe_step_f32(&mut r32, y), "robust_f32", &mut phases);
+    run(
+        |y| ddfl_probe_step_f32(&mut r32, y),
+        "robust_f32",
+        &mut phases,
+    );
     let mut f = std::fs::File::create("instructions_phases.txt").unwrap();
     for p in phases {
         writeln!(f, "{p}").unwrap();

@@ -311,9 +311,8 @@ impl<F: Real, const N: usize> Observer<F, N> {
                 let mut acc = model.p0[i] * w.y[0];
                 for t in 1..M {
                     rows[i][t] = model.p_next[i][t - 1] * s;
-                    acc = acc
-                        + model.p_next[i][t - 1] * w.y[t]
-                        + beta * model.pm[i][t - 1] * w.u[t];
+                    acc =
+                        acc + model.p_next[i][t - 1] * w.y[t] + beta * model.pm[i][t - 1] * w.u[t];
                 }
                 x[i] = acc * s;
             }
@@ -415,14 +414,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
     /// applied u(k), whose dither part was `d`; `d_next` is the dither of
     /// the coming sample. Fixed cost.
     #[inline(always)]
-    pub(crate) fn update(
-        &mut self,
-        om: &ObserverModel<F, N>,
-        y: Option<F>,
-        u: F,
-        d: F,
-        d_next: F,
-    ) {
+    pub(crate) fn update(&mut self, om: &ObserverModel<F, N>, y: Option<F>, u: F, d: F, d_next: F) {
         let corrected = y.is_some();
         if let Some(y) = y {
             let e = y - self.z[0];

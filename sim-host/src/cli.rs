@@ -159,6 +159,8 @@ fn run_reproduce(out: &Path) -> Result<()> {
         print!("{}", case_table(&c.scenario.name, &c.results));
     }
     print!("{}", sweep_table(&rep.sweep));
+    println!("noise study (paper's plant, T = 0.02, 30 s, seeds 1..=20):");
+    print!("{}", crate::noise_study::table(&rep.noise));
     let s = rep.slopes;
     println!(
         "log-log slopes: |beta-beta^| (delta_beta=0) {:.3}; ||xi-xi^|| case 2 {:.3}; |alpha-alpha^| case 2 {:.3}",

@@ -11,6 +11,22 @@
 use crate::baselines::Adrc;
 use crate::controllers::{DdflSpec, Scalar};
 use crate::metrics::{median, Metrics};
+
+/// The median over all runs, a diverged run (non-finite value) counting
+/// as +∞ — so the median is ∞ when half of the runs or more diverged.
+fn median_all(mut v: Vec<f64>) -> f64 {
+    for x in v.iter_mut() {
+        if !x.is_finite() {
+            *x = f64::INFINITY;
+        }
+    }
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
 use crate::plants::BetaPerturbation;
 use crate::sampled_loop::Quantization;
 use crate::scenario::{BaselineSpec, PlantSpec, Scenario, SimulationSpec};
@@ -162,15 +178,18 @@ pub struct Cell {
     pub wrong_sign: usize,
     /// Runs that ended on the prior (robust) or refused (paper).
     pub refused: usize,
-    /// Median of max‖ξ‖ over the last third (∞ if any… the median of the
-    /// runs, diverged runs counting as ∞).
+    /// Median over the runs of max‖ξ‖ over the last third, a diverged run
+    /// counting as ∞.
     pub band: f64,
-    /// Median chatter (RMS of u(k) − u(k−1) over the last third).
+    /// Median chatter (RMS of u(k) − u(k−1) over the last third; diverged:
+    /// ∞).
     pub chatter: f64,
     /// Median |β̂ − β|/β at the end of the run (NaN for ADRC).
     pub beta_error_median: f64,
     /// 95th percentile of that error.
     pub beta_error_p95: f64,
+    /// The largest of those errors.
+    pub beta_error_max: f64,
 }
 
 fn percentile(mut v: Vec<f64>, p: f64) -> f64 {
@@ -208,14 +227,29 @@ pub fn cell(case: u8, who: Contender, sensor: Sensor, seeds: u64) -> Cell {
             .iter()
             .filter(|m| m.refused || m.beta_from_prior)
             .count(),
-        band: median(runs.iter().map(|m| m.xi_norm_max_last_third).collect()),
-        chatter: median(runs.iter().map(|m| m.chatter).collect()),
+        band: median_all(
+            runs.iter()
+                .map(|m| {
+                    if m.diverged {
+                        f64::INFINITY
+                    } else {
+                        m.xi_norm_max_last_third
+                    }
+                })
+                .collect(),
+        ),
+        chatter: median_all(
+            runs.iter()
+                .map(|m| if m.diverged { f64::INFINITY } else { m.chatter })
+                .collect(),
+        ),
         beta_error_median: if errs.is_empty() {
             f64::NAN
         } else {
             median(errs.clone())
         },
-        beta_error_p95: percentile(errs, 0.95),
+        beta_error_p95: percentile(errs.clone(), 0.95),
+        beta_error_max: errs.iter().copied().fold(f64::NAN, f64::max),
     }
 }
 

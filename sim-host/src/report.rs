@@ -282,6 +282,7 @@ pub fn summary_json(rep: &Reproduction) -> Value {
         "cases": cases,
         "beta_sweep": rep.sweep,
         "slopes": rep.slopes,
+        "noise_study": rep.noise,
     })
 }
 
@@ -540,10 +541,86 @@ pub fn write_reproduction(stage: &Staging, rep: &Reproduction) -> Result<()> {
         ],
         (true, true),
     )?;
+    write_noise_study(stage, &rep.noise)?;
     let summary = summary_json(rep);
     std::fs::write(
         stage.path("summary.json"),
         serde_json::to_string_pretty(&summary)?,
+    )?;
+    Ok(())
+}
+
+/// The noise study's table (`noise_study.md`) and figures: band and chatter
+/// against σ in case 1, β̂'s error against σ in case 2 (σ = 0 is drawn at
+/// 1e-5 on the log axis; a median over diverged runs is infinite and not
+/// drawn).
+pub fn write_noise_study(stage: &Staging, cells: &[crate::noise_study::Cell]) -> Result<()> {
+    use crate::noise_study::{table, Contender, Sensor};
+    std::fs::write(stage.path("noise_study.md"), table(cells))?;
+    let curve = |case: u8, who: Contender, f: &dyn Fn(&crate::noise_study::Cell) -> f64| {
+        let mut pts: Vec<(f64, f64)> = cells
+            .iter()
+            .filter(|c| c.case == case && c.contender == who)
+            .filter_map(|c| match c.sensor {
+                Sensor::Noise(s) => Some((if s > 0.0 { s } else { 1e-5 }, f(c))),
+                Sensor::Adc12 => None,
+            })
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        pts
+    };
+    let who = [
+        ("paper mode", Contender::Paper, BLUE_),
+        ("robust mode", Contender::Robust, GREEN_),
+        ("ADRC, true b0, omega_o = 20", Contender::Adrc20, ORANGE_),
+        ("ADRC, true b0, omega_o = 50", Contender::Adrc50, RED_),
+    ];
+    for (file, title, ylabel, f) in [
+        (
+            "fig_noise_band.svg",
+            "Noise study, case 1: band (median max ||xi|| over the last third, 20 seeds)",
+            "band",
+            (&|c: &crate::noise_study::Cell| c.band) as &dyn Fn(&crate::noise_study::Cell) -> f64,
+        ),
+        (
+            "fig_noise_chatter.svg",
+            "Noise study, case 1: chatter (median RMS of u(k) - u(k-1), last third)",
+            "chatter",
+            &|c: &crate::noise_study::Cell| c.chatter,
+        ),
+    ] {
+        let series: Vec<Series> = who
+            .iter()
+            .map(|(name, w, color)| Series {
+                name,
+                points: curve(1, *w, f),
+                color: *color,
+                markers: true,
+            })
+            .collect();
+        chart(
+            &stage.path(file),
+            title,
+            ("noise sigma on y (0 drawn at 1e-5)", ylabel),
+            &series,
+            (true, true),
+        )?;
+    }
+    let beta: Vec<Series> = who[..2]
+        .iter()
+        .map(|(name, w, color)| Series {
+            name,
+            points: curve(2, *w, &|c| c.beta_error_median),
+            color: *color,
+            markers: true,
+        })
+        .collect();
+    chart(
+        &stage.path("fig_noise_beta_error.svg"),
+        "Noise study, case 2: median |beta_hat - beta|/beta at 30 s (20 seeds)",
+        ("noise sigma on y (0 drawn at 1e-5)", "relative error"),
+        &beta,
+        (true, true),
     )?;
     Ok(())
 }

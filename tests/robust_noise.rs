@@ -1,0 +1,78 @@
+//! Robust mode on noisy measurements, Monte Carlo on the paper's plant (the
+//! noise study of `cargo run --release` with fewer seeds): configured as a
+//! user would (`beta_sign = 1`, prior [0.2, 20], the noise level not given,
+//! m and l left to the robust mode), T = 0.02, 30 s, seeds 1..=8.
+//!
+//! Statistical model: each seed is an independent draw of the excitation,
+//! the dither and the noise; a run's safety (divergence, the law's sign)
+//! is a per-run event that the 20-seed study shows at rate 0, so any
+//! occurrence in 8 seeds fails. β̂'s relative error at 30 s has, over 20
+//! seeds, the median 0.44 % (σ = 1e-4) and 0.90 % (σ = 1e-3) and the 95th
+//! percentile 2.1 % and 4.0 %: the 8-seed median is asserted against the
+//! issue's targets (1 % and 3 %) and every run against 10 %. Band and
+//! chatter are compared with ADRC given the true b0 on the same seeds
+//! with a 25 % margin for the 8-seed medians (the 20-seed ratios are at
+//! most 0.97 for the band and 0.89 for the chatter).
+use ddfl::sim::noise_study::{cell, Cell, Contender, Sensor};
+
+const SEEDS: u64 = 8;
+
+fn check_safe(c: &Cell) {
+    assert_eq!(c.diverged, 0, "{c:?}");
+    assert_eq!(c.wrong_sign, 0, "{c:?}");
+}
+
+#[test]
+fn robust_mode_is_safe_and_finds_beta_at_sigma_1e_4_and_1e_3() {
+    for (sigma, median_target) in [(1e-4, 0.01), (1e-3, 0.03)] {
+        for who in [Contender::Robust, Contender::RobustF32] {
+            for case in [1u8, 2] {
+                let c = cell(case, who, Sensor::Noise(sigma), SEEDS);
+                eprintln!(
+                    "case {case} {who:?} σ {sigma:e}: band {:.3e} chatter {:.3e} β̂ error median {:.3} % max {:.3} %",
+                    c.band,
+                    c.chatter,
+                    100.0 * c.beta_error_median,
+                    100.0 * c.beta_error_max
+                );
+                check_safe(&c);
+                if case == 2 {
+                    assert!(c.beta_error_median <= median_target, "{c:?}");
+                    assert!(c.beta_error_max <= 0.10, "{c:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn robust_mode_beats_adrc_given_the_true_b0_on_band_and_chatter() {
+    for (sigma, chatter_ref) in [(1e-4, Contender::Adrc50), (1e-3, Contender::Adrc20)] {
+        let s = Sensor::Noise(sigma);
+        let robust = cell(1, Contender::Robust, s, SEEDS);
+        let a20 = cell(1, Contender::Adrc20, s, SEEDS);
+        let a50 = cell(1, Contender::Adrc50, s, SEEDS);
+        let best_band = a20.band.min(a50.band);
+        let chatter = if chatter_ref == Contender::Adrc50 {
+            a50.chatter
+        } else {
+            a20.chatter
+        };
+        eprintln!(
+            "σ {sigma:e}: band {:.3e} (ADRC best {best_band:.3e}), chatter {:.3e} (ADRC {chatter:.3e})",
+            robust.band, robust.chatter
+        );
+        check_safe(&robust);
+        assert!(robust.band <= 1.25 * best_band, "{robust:?}");
+        assert!(robust.chatter <= 1.25 * chatter, "{robust:?}");
+    }
+}
+
+#[test]
+fn robust_mode_is_safe_with_a_12_bit_adc_in_f32() {
+    for case in [1u8, 2] {
+        let c = cell(case, Contender::RobustF32, Sensor::Adc12, SEEDS);
+        check_safe(&c);
+        assert!(c.beta_error_max <= 0.10, "{c:?}");
+    }
+}
