@@ -30,8 +30,9 @@ pub struct Config<F, const RHO: usize, const N: usize, const M: usize> {
     pub(crate) beta_prior: Option<F>,
     /// Robust mode's Kalman-filter constants.
     pub(crate) observer: ObserverModel<F, N>,
-    /// Robust mode's dither (a PRBS), `None` when off.
-    pub(crate) dither: Option<Excitation<F>>,
+    /// Robust mode's dither, a PRBS of ±amplitude with each bit held for
+    /// `hold` samples; `None` when off.
+    pub(crate) dither: Option<(F, u16)>,
     /// Identification columns l.
     pub(crate) l: u16,
     /// rate·T, or +∞.
@@ -141,11 +142,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
         if !robust_ok {
             return Err(ConfigError::Robust);
         }
-        let dither = (s.dither_amplitude > F::zero()).then_some(Excitation::Prbs {
-            mean: F::zero(),
-            amplitude: s.dither_amplitude,
-            hold: s.dither_hold,
-        });
+        let dither =
+            (s.dither_amplitude > F::zero()).then_some((s.dither_amplitude, s.dither_hold));
         let observer = ObserverModel::new(s, beta_max);
         let model = Model::new(t)?;
         let rate_step = match limits.rate {

@@ -99,6 +99,12 @@ pub(crate) struct State<F, const N: usize, const M: usize> {
     /// Last applied u.
     u_last: F,
     diagnostics: Diagnostics,
+    /// Robust mode: the filter turned non-finite; the next update starts it
+    /// afresh.
+    observer_restart: bool,
+    /// Robust mode: the start of the filter, certified at the hand-over
+    /// and applied by the next update (the two costs fall on two samples).
+    observer_start: Option<crate::observer::Start<F>>,
 }
 
 impl<F: Real, const N: usize, const M: usize> State<F, N, M> {
@@ -120,6 +126,8 @@ impl<F: Real, const N: usize, const M: usize> State<F, N, M> {
             pending: None,
             u_last: config.limits.u_initial,
             diagnostics: Diagnostics::default(),
+            observer_restart: false,
+            observer_start: None,
         }
     }
 }
@@ -255,6 +263,11 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
                     (None, Some(SampleFault::Anomaly), None)
                 }
             }
+            // The sample after the hand-over: the filter starts in this
+            // sample's update; the safe action bridges the one sample.
+            (Stage::Observing(_), Ok(y)) if self.state.observer_start.is_some() => {
+                (None, None, Some(y))
+            }
             (Stage::Observing(o), Ok(y)) => {
                 let u = o.law_value(y);
                 if u.is_finite() {
@@ -341,6 +354,11 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         // caller's frame holds no copy of it.
         match self.state.stage {
             Stage::Running(_) => self.update_running(),
+            Stage::Observing(_)
+                if self.state.observer_restart || self.state.observer_start.is_some() =>
+            {
+                self.restart_observer()
+            }
             Stage::Observing(_) => self.update_observing(),
             Stage::Exciting { complete: true, .. } => self.hand_over(),
             _ => self.update_identifying(),
@@ -408,8 +426,15 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         self.state.window.push(y, p.u);
         if let Stage::Observing(o) = &mut self.state.stage {
             let om = &self.config.observer;
-            let d_next = match &self.config.dither {
-                Some(d) => self.state.source.next_sample(d) * o.dither_scale,
+            let d_next = match self.config.dither {
+                Some((amplitude, hold)) => {
+                    let a = amplitude * o.dither_scale;
+                    if self.state.source.prbs_bit(hold) {
+                        a
+                    } else {
+                        -a
+                    }
+                }
                 None => F::zero(),
             };
             let d = o.dither;
@@ -427,18 +452,13 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
                     });
                 }
             } else {
-                // Start the filter afresh from the window (bounded, O(N²·M)).
+                // The filter starts afresh from the window at the next update
+                // ([`Self::restart_observer`], out of this frame).
                 fault = Some(SampleFault::Anomaly);
                 let d = &mut self.state.diagnostics;
                 d.anomalies = d.anomalies.saturating_add(1);
                 d.anomaly_latched = true;
-                let start = crate::observer::Start {
-                    beta: o.beta_law,
-                    beta_variance: om.beta_max * om.beta_max,
-                    residual_variance: o.r * om.unit * om.residual_per_sigma2,
-                };
-                let (q, c) = law_coefficients(&self.config, F::one());
-                *o = Observer::start(om, &self.config.model, &self.state.window, start, (&q, c));
+                self.state.observer_restart = true;
             }
         }
         Output {
@@ -446,6 +466,36 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             phase: self.phase(),
             estimate,
             fault,
+        }
+    }
+
+    /// [`Controller::update`] after a non-finite filter state: records the
+    /// sample and starts the filter afresh from the window (bounded,
+    /// O(N²·M)), keeping β_law and the noise level. Cold and out of line, so
+    /// that its frame is not stacked on the running phase's.
+    #[cold]
+    #[inline(never)]
+    fn restart_observer(&mut self) -> Output<F, RHO> {
+        let p = self.take_pending();
+        let y = if p.fault.is_none() { p.y } else { None };
+        self.state.window.push(y, p.u);
+        self.state.observer_restart = false;
+        let (q, c) = law_coefficients(&self.config, F::one());
+        let first = self.state.observer_start.take();
+        if let Stage::Observing(o) = &mut self.state.stage {
+            let om = &self.config.observer;
+            let start = first.unwrap_or(crate::observer::Start {
+                beta: o.beta_law,
+                beta_variance: om.beta_max * om.beta_max,
+                residual_variance: o.r * om.unit * om.residual_per_sigma2,
+            });
+            o.init(om, &self.config.model, &self.state.window, start, (&q, c));
+        }
+        Output {
+            u: p.u,
+            phase: Phase::Running,
+            estimate: None,
+            fault: p.fault,
         }
     }
 
@@ -568,22 +618,12 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     /// of the next sample prepared.
     #[inline(never)]
     fn fold(&mut self, beta_hat: F) {
-        let (q, c) = if self.config.beta_prior.is_some() {
-            law_coefficients(&self.config, F::one())
-        } else {
-            law_coefficients(&self.config, beta_hat)
-        };
         if self.config.beta_prior.is_some() {
-            let start = self.robust_start(beta_hat);
-            self.state.stage = Stage::Observing(Observer::start(
-                &self.config.observer,
-                &self.config.model,
-                &self.state.window,
-                start,
-                (&q, c),
-            ));
+            self.state.stage = Stage::Observing(Observer::empty());
+            self.state.observer_start = Some(self.robust_start(beta_hat));
             return;
         }
+        let (q, c) = law_coefficients(&self.config, beta_hat);
         self.state.stage = Stage::Running(Reconstruction::empty());
         if let Stage::Running(r) = &mut self.state.stage {
             r.init(&self.config.model, beta_hat, &q, c);
@@ -636,6 +676,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     /// completes.
     pub fn restart_excitation(&mut self) {
         self.state.pending = None;
+        self.state.observer_start = None;
+        self.state.observer_restart = false;
         let next_u = self.state.source.next_sample(&self.config.excitation);
         self.state.stage = Stage::Exciting {
             ident: Identification::new(),

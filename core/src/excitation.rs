@@ -338,6 +338,23 @@ impl<F: Real> ExcitationSource<F> {
         normal_quantile(self.rng.next_open01())
     }
 
+    /// The next bit of the PRBS, each held for `hold` samples (the same
+    /// register and counter as [`Excitation::Prbs`]): inline and call-free,
+    /// for robust mode's dither.
+    #[inline(always)]
+    pub(crate) fn prbs_bit(&mut self, hold: u16) -> bool {
+        if self.held == 0 {
+            let bit = ((self.lfsr >> 30) ^ (self.lfsr >> 27)) & 1;
+            self.lfsr = ((self.lfsr << 1) | bit) & 0x7FFF_FFFF;
+        }
+        self.held = if self.held + 1 >= hold {
+            0
+        } else {
+            self.held + 1
+        };
+        self.lfsr & 1 == 1
+    }
+
     /// The next sample of `shape`; always inside [`Excitation::range`].
     /// Fixed cost per call (at most one `ln` and one `sqrt`). Out of line,
     /// so that its frame is not added to its caller's.
@@ -357,16 +374,7 @@ impl<F: Real> ExcitationSource<F> {
                 amplitude,
                 hold,
             } => {
-                if self.held == 0 {
-                    let bit = ((self.lfsr >> 30) ^ (self.lfsr >> 27)) & 1;
-                    self.lfsr = ((self.lfsr << 1) | bit) & 0x7FFF_FFFF;
-                }
-                self.held = if self.held + 1 >= hold {
-                    0
-                } else {
-                    self.held + 1
-                };
-                if self.lfsr & 1 == 1 {
+                if self.prbs_bit(hold) {
                     mean + amplitude
                 } else {
                     mean - amplitude

@@ -278,18 +278,56 @@ pub(crate) struct Start<F> {
 }
 
 impl<F: Real, const N: usize> Observer<F, N> {
-    /// The observer at the hand-over sample k: the estimate of the
-    /// paper's backward-observability reconstruction on the window (when
-    /// it holds m valid outputs) with its covariance r·P̃P̃ᵀ + Q̃, or
-    /// (y(k), 0, …) with a large covariance; then predicted to k + 1.
-    /// A non-finite residual variance counts as r = 1. Cost O(N²·M), once.
-    pub(crate) fn start<const RHO: usize, const M: usize>(
+    /// An observer with every value zero (not yet started; see
+    /// [`Self::init`]). All zero bits, so that storing it is a memset in
+    /// place rather than a copy through the stack.
+    pub(crate) fn empty() -> Self {
+        let z = F::zero();
+        Self {
+            z: [z; N],
+            z_post: [z; N],
+            gain: [z; N],
+            p: [[z; N]; N],
+            r: z,
+            steps: 0,
+            frozen: false,
+            zeta: z,
+            zeta_f: z,
+            piv: z,
+            m: z,
+            s: [z; N],
+            sd: [z; N],
+            zd: [z; N],
+            e2: z,
+            e2_fast: z,
+            seen: 0,
+            se: z,
+            beta_law: z,
+            inv_beta_law: z,
+            q_z: [z; N],
+            c: z,
+            dither: z,
+            dither_scale: z,
+            pre: z,
+            w: z,
+        }
+    }
+
+    /// Starts the observer, in place, at the hand-over sample k: the
+    /// estimate of the paper's backward-observability reconstruction on the
+    /// window (when it holds m valid outputs) with its covariance
+    /// r·P̃P̃ᵀ + Q̃, or (y(k), 0, …) with a large covariance; then predicted to
+    /// k + 1. A non-finite residual variance counts as r = 1. Cost O(N²·M),
+    /// once; in place, so that no second observer is built on the stack.
+    #[inline(always)]
+    pub(crate) fn init<const RHO: usize, const M: usize>(
+        &mut self,
         om: &ObserverModel<F, N>,
         model: &Model<F, RHO, N, M>,
         w: &Window<F, M>,
         start: Start<F>,
         law: (&[F; N], F),
-    ) -> Self {
+    ) {
         let sigma2 = start.residual_variance / om.residual_per_sigma2;
         let sigma2 = if sigma2 > om.sigma2_floor {
             sigma2
@@ -299,41 +337,54 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let r = sigma2 / om.unit;
         let r = if r.is_finite() { r } else { F::one() };
         let z = F::zero();
-        let mut x = [z; N];
-        let mut p = [[z; N]; N];
+        // Every field is (re)set below; no second observer on the stack.
+        self.r = r;
+        self.steps = 0;
+        self.frozen = false;
+        self.m = z;
+        self.s = [z; N];
+        self.sd = [z; N];
+        self.zd = [z; N];
+        self.seen = 0;
+        self.dither = z;
+        self.dither_scale = F::one();
+        self.gain = [z; N];
+        self.z = [z; N];
+        self.p = [[z; N]; N];
         let beta = start.beta;
         if usize::from(w.valid_run) >= M {
-            // x̄̂ = P·Y(k) + β̂·PM·U(k−1), scaled by D; P̃ = D·P.
-            let mut rows = [[z; M]; N];
+            // x̄̂ = P·Y(k) + β̂·PM·U(k−1), scaled by D; P̃ = D·P, and the
+            // covariance r·P̃P̃ᵀ + Q̃, one entry at a time.
             for i in 0..N {
-                let s = om.t_pow[i];
-                rows[i][0] = model.p0[i] * s;
                 let mut acc = model.p0[i] * w.y[0];
                 for t in 1..M {
-                    rows[i][t] = model.p_next[i][t - 1] * s;
                     acc =
                         acc + model.p_next[i][t - 1] * w.y[t] + beta * model.pm[i][t - 1] * w.u[t];
                 }
-                x[i] = acc * s;
+                self.z[i] = acc * om.t_pow[i];
             }
             for i in 0..N {
                 for j in 0..N {
-                    let mut acc = z;
-                    for t in 0..M {
-                        acc = acc + rows[i][t] * rows[j][t];
+                    let mut acc = model.p0[i] * model.p0[j];
+                    for t in 1..M {
+                        acc = acc + model.p_next[i][t - 1] * model.p_next[j][t - 1];
                     }
-                    p[i][j] = acc * r + q_tilde(N - 1, i, j);
+                    self.p[i][j] = acc * om.t_pow[i] * om.t_pow[j] * r + q_tilde(N - 1, i, j);
                 }
             }
         } else {
-            x[0] = w.y[0];
+            self.z[0] = w.y[0];
             let big = F::from_f64(1e6) * (r + F::one());
-            for (i, row) in p.iter_mut().enumerate() {
+            for (i, row) in self.p.iter_mut().enumerate() {
                 row[i] = big;
             }
         }
+        self.z_post = self.z;
         let se = start.beta_variance.root();
+        self.se = se;
         let beta_law = om.clamp_beta(beta * om.sign + F::from_f64(START_UCB) * se);
+        self.beta_law = beta_law;
+        self.inv_beta_law = F::one() / beta_law;
         // The IV's P is a variance per unit innovation variance.
         let e2 = r * om.unit;
         let e2 = if e2 > z {
@@ -341,47 +392,22 @@ impl<F: Real, const N: usize> Observer<F, N> {
         } else {
             F::epsilon() * F::epsilon()
         };
+        self.e2 = e2;
+        self.e2_fast = e2;
         let wide = om.beta_max * om.t_rho;
         let bv = start.beta_variance * om.t_rho * om.t_rho;
-        let piv = if bv.is_finite() && bv < wide * wide {
+        self.piv = if bv.is_finite() && bv < wide * wide {
             bv
         } else {
             wide * wide
         } / e2;
-        let mut o = Self {
-            z: x,
-            z_post: x,
-            gain: [z; N],
-            p,
-            r,
-            steps: 0,
-            frozen: false,
-            zeta: beta * om.t_rho,
-            zeta_f: beta * om.t_rho,
-            piv,
-            m: z,
-            s: [z; N],
-            sd: [z; N],
-            zd: [z; N],
-            e2,
-            e2_fast: e2,
-            seen: 0,
-            se,
-            beta_law,
-            inv_beta_law: F::one() / beta_law,
-            q_z: [z; N],
-            c: z,
-            dither: z,
-            dither_scale: F::one(),
-            pre: z,
-            w: z,
-        };
-        o.set_law(om, law.0, law.1);
-        o.riccati_predict();
-        o.z = chain_step(&o.z, o.zeta_f * w.u[0]);
-        o.update_gain();
-        o.prepare();
-        o
+        self.zeta = beta * om.t_rho;
+        self.zeta_f = self.zeta;
+        self.set_law(om, law.0, law.1);
+        self.riccati_predict();
+        self.z = chain_step(&self.z, self.zeta_f * w.u[0]);
+        self.update_gain();
+        self.prepare();
     }
 
     /// The IV estimate β̂ = ζ̂/T^ρ.
