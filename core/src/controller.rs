@@ -57,8 +57,9 @@ pub struct Diagnostics {
     pub anomaly_latched: bool,
     /// Samples whose u was clipped by the limits or the rate limit.
     pub saturated: u32,
-    /// Robust mode: the last window was refused (the certificate says why)
-    /// and the loop runs on the conservative prior β̂ = sign·β_max.
+    /// Robust mode: the last window was refused (the certificate says why);
+    /// the closed loop started from its β̂ clamped into the prior, and the
+    /// closed-loop estimator took over from there.
     pub beta_from_prior: bool,
 }
 
@@ -340,7 +341,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     /// u(k) in the window, reconstructs ξ̂(k), α̂(k), advances the
     /// identification, and prepares the next sample. Bounded time, no panic.
     /// Without a preceding [`Controller::output`] it only reports the status.
-    #[inline]
+    #[inline(always)]
     pub fn update(&mut self) -> Output<F, RHO> {
         if self.state.pending.is_none() {
             return Output {

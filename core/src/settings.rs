@@ -41,13 +41,16 @@ pub enum Mode {
     /// rounding certificate alone; a refusal holds the safe action.
     #[default]
     Paper,
-    /// Noise-aware acceptance: the window must fix the sign of β
-    /// statistically (|β̂| > 4 standard errors, estimated from the
-    /// regression residual), agree with the declared sign and lie inside
-    /// the prior `[beta_min, beta_max]`. Otherwise — any refusal — the loop
-    /// closes with the conservative prior β̂ = sign·`beta_max` (over-estimating
-    /// β is the safe side: the lumped α̂ absorbs the rest), instead of holding
-    /// an open loop. Needs `beta_sign` and a finite `beta_max`.
+    /// For real sensors (`core/src/observer.rs`, README "Measurement
+    /// noise"): the window must fix the sign of β statistically (|β̂| > 4
+    /// standard errors, estimated from the regression residual), agree with
+    /// the declared sign and lie inside the prior `[beta_min, beta_max]`;
+    /// a refused window does not hold an open loop but starts the closed
+    /// loop from its β̂ clamped into the prior. The loop then runs a Kalman
+    /// filter on the extended chain (noise gain from the measured noise)
+    /// and identifies β in closed loop by instrumental variables on a
+    /// dither, accepted gated and bumpless. Needs `beta_sign` and a finite
+    /// `beta_max`.
     Robust,
 }
 

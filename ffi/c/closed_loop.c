@@ -83,6 +83,36 @@ static void errors(void) {
     bad.beta_sign = 1;
     bad.beta_max = 20.0f;
     CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_OK, "robust with a prior");
+    bad.dither_hold = 0;
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_ROBUST, "robust with dither_hold = 0");
+    bad.dither_hold = 5;
+    bad.forgetting_time = 0.0f;
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_E_ROBUST, "robust with forgetting_time = 0");
+    /* Robust mode in closed loop on the same plant: the status reports the
+     * law's beta and the estimated noise level once running. */
+    bad.forgetting_time = cfg.forgetting_time;
+    bad.sample_period = 0.02f;
+    bad.gains[0] = -20.0f;
+    bad.gains[1] = -10.0f;
+    bad.beta_min = 0.2f;
+    CHECK(ddfl_f32_r2_init(&c, &bad) == DDFL_OK, "robust init");
+    float ur = 0.0f;
+    double x[2] = {0.5, 0.0};
+    for (int k = 0; k < 1500; k++) {
+        ddfl_f32_r2_step(&c, (float)x[0], &ur);
+        double h = 0.02 / 50.0;
+        for (int i = 0; i < 50; i++) {
+            double a = -sin(x[0]) + 0.5 + 2.0 * ur;
+            x[0] += h * x[1];
+            x[1] += h * a;
+        }
+    }
+    ddfl_status_f32 st;
+    CHECK(ddfl_f32_r2_status(&c, &st) == DDFL_OK, "robust status");
+    CHECK(st.phase == DDFL_PHASE_RUNNING, "robust running: phase %d", st.phase);
+    CHECK(st.beta_law > 1.9f && st.beta_law < 2.3f, "robust beta_law %g", st.beta_law);
+    CHECK(st.noise_level == st.noise_level, "robust noise level %g", st.noise_level);
+    CHECK(fabs(x[0]) < 0.05, "robust regulates y: %g", x[0]);
 }
 
 /* x1' = x2, x2' = -sin(x1) + 0.5 + 2 u, integrated by 50 Euler substeps. */

@@ -48,6 +48,7 @@ extern "C" {
 #define DDFL_E_COLUMNS (-20)        /* l outside 2 rho + 2 ..= 60000 */
 #define DDFL_E_MODEL (-21)          /* the estimator could not be formed */
 #define DDFL_E_PRIOR (-22)          /* beta_max <= beta_min, or robust mode without beta_sign/beta_max */
+#define DDFL_E_ROBUST (-23)         /* alpha_drift, forgetting_time, beta_accuracy, exploration_time, dither_* invalid */
 
 /* Phases (ddfl_status_*.phase). */
 #define DDFL_PHASE_EXCITING 0
@@ -118,9 +119,10 @@ int32_t ddfl_f64_config_default(ddfl_config_f64 *cfg, double sample_period);
 /* Controller storage and functions, one set per variant.
  * step and step_missed are bounded (no data-dependent loop, no allocation,
  * no panic) and safe to call from an interrupt. Worst-case stack on a
- * Cortex-M4F (thumbv7em-none-eabihf, release): 232 / 216 / 248 bytes for the
- * f32 rho = 1 / 2 / 3 variants (`bash scripts/footprint.sh`, checked in CI
- * against 256). The f64 variants use software double precision there. */
+ * Cortex-M4F (thumbv7em-none-eabihf, release): 208 / 248 / 480 bytes for the
+ * f32 rho = 1 / 2 / 3 variants (`bash scripts/footprint.sh`, rho = 1 and 2
+ * checked in CI against 256). The f64 variants use software double
+ * precision there. */
 #define DDFL_VARIANT(NAME, F, CFG, STATUS, SIZE)                               \
     typedef struct NAME { _Alignas(8) unsigned char opaque[SIZE]; } NAME;      \
     size_t NAME##_size(void); /* bytes used, <= sizeof(NAME) */                \

@@ -18,7 +18,7 @@ pub const DDFL_E_UNINIT: i32 = -3;
 /// beta_sign) has an unknown value.
 pub const DDFL_E_FIELD: i32 = -4;
 
-/// The error code of a configuration error (−10 … −22).
+/// The error code of a configuration error (−10 … −23).
 pub fn config_error_code(e: ConfigError) -> i32 {
     -10 - match e {
         ConfigError::SamplePeriod => 0,
