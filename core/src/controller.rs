@@ -424,7 +424,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         let mut fault = p.fault;
         let mut estimate = None;
         let y = if fault.is_none() { p.y } else { None };
-        self.state.window.push(y, p.u);
+        // The filter carries the past: the window is not kept up to date
+        // in this phase (a restart of the excitation starts it afresh, a
+        // restart of the filter from the current output alone).
+        self.state.window.valid_run = 0;
         if let Stage::Observing(o) = &mut self.state.stage {
             let om = &self.config.observer;
             let d_next = match self.config.dither {
@@ -673,10 +676,15 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
 
     /// Restarts the identification window (after a refusal, or to
     /// re-identify β̂): the excitation continues the seeded sequence.
-    /// Window and limits are kept; the loop opens until the new window
-    /// completes.
+    /// Window and limits are kept (in robust mode's closed loop, which does
+    /// not keep the window, the window starts empty); the loop opens until
+    /// the new window completes.
     pub fn restart_excitation(&mut self) {
         self.state.pending = None;
+        if matches!(self.state.stage, Stage::Observing(_)) {
+            // Robust mode's running phase does not keep the window.
+            self.state.window = Window::new(self.state.u_last);
+        }
         self.state.observer_start = None;
         self.state.observer_restart = false;
         let next_u = self.state.source.next_sample(&self.config.excitation);

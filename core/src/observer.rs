@@ -129,9 +129,11 @@ pub(crate) struct Observer<F, const N: usize> {
     /// setting.
     pub(crate) dither: F,
     pub(crate) dither_scale: F,
-    /// Prepared output terms: u = pre + w·(y − z₀).
+    /// Prepared output terms: u = pre + w·(y − z₀); q_l = q_z·L (changes
+    /// only with the gain or the law).
     pub(crate) pre: F,
     pub(crate) w: F,
+    pub(crate) q_l: F,
 }
 
 /// Settings-only quantities of the observer (computed at construction).
@@ -310,6 +312,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             dither_scale: z,
             pre: z,
             w: z,
+            q_l: z,
         }
     }
 
@@ -418,9 +421,12 @@ impl<F: Real, const N: usize> Observer<F, N> {
     /// Installs the law u = (q·x̄̂ + c)/β (q over the unscaled extended
     /// state per unit 1/β: the gains and −1 for α).
     pub(crate) fn set_law(&mut self, om: &ObserverModel<F, N>, q: &[F; N], c: F) {
+        let mut q_l = F::zero();
         for i in 0..N {
             self.q_z[i] = q[i] * om.inv_t_pow[i];
+            q_l = q_l + self.q_z[i] * self.gain[i];
         }
+        self.q_l = q_l;
         self.c = c;
     }
 
@@ -627,26 +633,27 @@ impl<F: Real, const N: usize> Observer<F, N> {
         }
     }
 
-    /// L = P⁻:,₀/(P⁻₀₀ + r).
+    /// L = P⁻:,₀/(P⁻₀₀ + r), and q_z·L.
     #[inline(always)]
     fn update_gain(&mut self) {
         let inv = F::one() / (self.p[0][0] + self.r);
+        let mut q_l = F::zero();
         for i in 0..N {
             self.gain[i] = self.p[i][0] * inv;
+            q_l = q_l + self.q_z[i] * self.gain[i];
         }
+        self.q_l = q_l;
     }
 
     /// pre = (q_z·z + c)/β_law + dither, w = q_z·L/β_law.
     #[inline(always)]
     pub(crate) fn prepare(&mut self) {
         let mut pre = self.c;
-        let mut w = F::zero();
         for i in 0..N {
             pre = pre + self.q_z[i] * self.z[i];
-            w = w + self.q_z[i] * self.gain[i];
         }
         self.pre = pre * self.inv_beta_law + self.dither;
-        self.w = w * self.inv_beta_law;
+        self.w = self.q_l * self.inv_beta_law;
     }
 
     /// x̄̂(k) unscaled: (ξ̂₁ … ξ̂_ρ, α̂).

@@ -43,8 +43,10 @@ fn fnv(hash: &mut u64, bytes: &[u8]) {
 /// The shapes probed, by name (`f32_r2_m3` = f32, ρ = 2, m = 3; the
 /// instantiation is [`run_shape`]'s), each in f32 (the M4F's scalar) and f64
 /// (the M7's double-precision FPU); l = 8 for the paper's shape, else the
-/// default 2·(2ρ + 2). Indices 0–5 are f32, 6–11 the same in f64.
-pub const SHAPES: [&str; 12] = [
+/// default 2·(2ρ + 2). Indices 0–5 are f32, 6–11 the same in f64; 12 and 13
+/// are the paper's shape in robust mode (sign declared, prior [0.2, 20],
+/// l left to robust mode), f32 and f64.
+pub const SHAPES: [&str; 14] = [
     "f32_r1_m2",
     "f32_r1_m4",
     "f32_r2_m3",
@@ -57,6 +59,8 @@ pub const SHAPES: [&str; 12] = [
     "f64_r2_m6",
     "f64_r3_m4",
     "f64_r3_m8",
+    "f32_r2_m3_robust",
+    "f64_r2_m3_robust",
 ];
 
 /// The paper's case 1 closed loop recorded on the host (the f64 paper
@@ -85,28 +89,34 @@ pub fn run_shape(
     timed: impl FnMut(&mut dyn FnMut()) -> u32,
 ) -> ProbeResult {
     match index {
-        0 => run_probe::<f32, 1, 2, 2>(None, stream, timed),
-        1 => run_probe::<f32, 1, 2, 4>(None, stream, timed),
-        2 => run_probe::<f32, 2, 3, 3>(Some(8), stream, timed),
-        3 => run_probe::<f32, 2, 3, 6>(None, stream, timed),
-        4 => run_probe::<f32, 3, 4, 4>(None, stream, timed),
-        5 => run_probe::<f32, 3, 4, 8>(None, stream, timed),
-        6 => run_probe::<f64, 1, 2, 2>(None, stream, timed),
-        7 => run_probe::<f64, 1, 2, 4>(None, stream, timed),
-        8 => run_probe::<f64, 2, 3, 3>(Some(8), stream, timed),
-        9 => run_probe::<f64, 2, 3, 6>(None, stream, timed),
-        10 => run_probe::<f64, 3, 4, 4>(None, stream, timed),
-        _ => run_probe::<f64, 3, 4, 8>(None, stream, timed),
+        0 => run_probe::<f32, 1, 2, 2>(None, false, stream, timed),
+        1 => run_probe::<f32, 1, 2, 4>(None, false, stream, timed),
+        2 => run_probe::<f32, 2, 3, 3>(Some(8), false, stream, timed),
+        3 => run_probe::<f32, 2, 3, 6>(None, false, stream, timed),
+        4 => run_probe::<f32, 3, 4, 4>(None, false, stream, timed),
+        5 => run_probe::<f32, 3, 4, 8>(None, false, stream, timed),
+        6 => run_probe::<f64, 1, 2, 2>(None, false, stream, timed),
+        7 => run_probe::<f64, 1, 2, 4>(None, false, stream, timed),
+        8 => run_probe::<f64, 2, 3, 3>(Some(8), false, stream, timed),
+        9 => run_probe::<f64, 2, 3, 6>(None, false, stream, timed),
+        10 => run_probe::<f64, 3, 4, 4>(None, false, stream, timed),
+        11 => run_probe::<f64, 3, 4, 8>(None, false, stream, timed),
+        12 => run_probe::<f32, 2, 3, 3>(None, true, stream, timed),
+        _ => run_probe::<f64, 2, 3, 3>(None, true, stream, timed),
     }
 }
 
-/// Runs the probe for one shape; `timed(f)` runs `f` and returns its cost.
+/// Runs the probe for one shape (`robust`: robust mode with the declared
+/// sign and the prior [0.2, 20]); `timed(f)` runs `f` and returns its cost.
 pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: usize>(
     l: Option<u16>,
+    robust: bool,
     stream: Stream,
     mut timed: impl FnMut(&mut dyn FnMut()) -> u32,
 ) -> ProbeResult {
-    use ddfl_core::{chain_a_bar, chain_b_bar, Controller, Gains, Phase, SampleFault, Settings};
+    use ddfl_core::{
+        chain_a_bar, chain_b_bar, Controller, Gains, Mode, Phase, SampleFault, Settings, Sign,
+    };
     let t = 0.02f64;
     // Closed-loop poles at −2, −3, …
     let mut poles = [0.0f64; RHO];
@@ -121,6 +131,12 @@ pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: 
     s.l = l;
     s.y_min = c(-10.0);
     s.y_max = c(10.0);
+    if robust {
+        s.mode = Mode::Robust;
+        s.beta_sign = Some(Sign::Positive);
+        s.beta_min = c(0.2);
+        s.beta_max = Some(c(20.0));
+    }
     let Ok(mut ctl) = Controller::<F, RHO, N, M>::new(&s) else {
         return ProbeResult::default();
     };
@@ -142,6 +158,7 @@ pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: 
         ..ProbeResult::default()
     };
     let mut was_exciting = true;
+    let mut prev_handover = false;
     let mut costs = [[0u32; PROBE_SAMPLES]; 4];
     for k in 0..PROBE_SAMPLES as u32 {
         let clean = match stream {
@@ -167,13 +184,16 @@ pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: 
             })
         });
         let Some(out) = out else { break };
-        // The sample that ends the excitation certifies (accepted or not).
+        // The sample that ends the excitation certifies (accepted or not);
+        // in robust mode the next one starts the filter (the hand-over's
+        // second half).
         let phase = match out.phase {
             Phase::Exciting => 0,
-            _ if was_exciting => 1,
+            _ if was_exciting || (robust && prev_handover) => 1,
             Phase::Running if out.fault.is_none() => 2,
             _ => 3,
         };
+        prev_handover = was_exciting && phase == 1;
         was_exciting = out.phase == Phase::Exciting;
         let p = &mut r.phases[phase];
         costs[phase][p.calls as usize] = cost;
