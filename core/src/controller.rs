@@ -30,6 +30,21 @@ pub struct Estimate<F, const RHO: usize> {
     pub alpha: F,
 }
 
+impl<F: Real, const RHO: usize> Estimate<F, RHO> {
+    /// From the extended state x̄̂ = (ξ̂₁ … ξ̂_ρ, α̂) (`N = ρ + 1` entries).
+    #[inline(always)]
+    fn from_extended<const N: usize>(x: &[F; N]) -> Self {
+        let mut xi = [F::zero(); RHO];
+        for (a, b) in xi.iter_mut().zip(x.iter()) {
+            *a = *b;
+        }
+        Self {
+            xi,
+            alpha: x[N - 1],
+        }
+    }
+}
+
 /// What one sample produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Output<F, const RHO: usize> {
@@ -61,6 +76,15 @@ pub struct Diagnostics {
     /// the closed loop started from its β̂ clamped into the prior, and the
     /// closed-loop estimator took over from there.
     pub beta_from_prior: bool,
+}
+
+impl Diagnostics {
+    /// Counts a non-finite intermediate and latches the flag.
+    #[inline(always)]
+    fn note_anomaly(&mut self) {
+        self.anomalies = self.anomalies.saturating_add(1);
+        self.anomaly_latched = true;
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -322,8 +346,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         match fault {
             Some(SampleFault::Missed) => d.missed = d.missed.saturating_add(1),
             Some(SampleFault::Anomaly) => {
-                d.anomalies = d.anomalies.saturating_add(1);
-                d.anomaly_latched = true;
+                d.note_anomaly();
             }
             Some(_) => d.rejected = d.rejected.saturating_add(1),
             None => {}
@@ -388,19 +411,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             if let (Some(yk), true) = (y, r.ready && fault.is_none()) {
                 let x = r.estimate(&self.config.model, yk, self.state.window.y[0]);
                 if x.iter().all(|v| v.is_finite()) {
-                    let mut xi = [F::zero(); RHO];
-                    for (a, b) in xi.iter_mut().zip(x.iter()) {
-                        *a = *b;
-                    }
-                    estimate = Some(Estimate {
-                        xi,
-                        alpha: x[N - 1],
-                    });
+                    estimate = Some(Estimate::from_extended(&x));
                 } else {
                     fault = Some(SampleFault::Anomaly);
-                    self.state.diagnostics.anomalies =
-                        self.state.diagnostics.anomalies.saturating_add(1);
-                    self.state.diagnostics.anomaly_latched = true;
+                    self.state.diagnostics.note_anomaly();
                     y = None;
                 }
             }
@@ -446,22 +460,13 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             let x = o.estimate(om);
             if x.iter().all(|v| v.is_finite()) && o.pre.is_finite() && o.w.is_finite() {
                 if y.is_some() {
-                    let mut xi = [F::zero(); RHO];
-                    for (a, b) in xi.iter_mut().zip(x.iter()) {
-                        *a = *b;
-                    }
-                    estimate = Some(Estimate {
-                        xi,
-                        alpha: x[N - 1],
-                    });
+                    estimate = Some(Estimate::from_extended(&x));
                 }
             } else {
-                // The filter starts afresh from the window at the next update
+                // The filter starts afresh at the next update
                 // ([`Self::restart_observer`], out of this frame).
                 fault = Some(SampleFault::Anomaly);
-                let d = &mut self.state.diagnostics;
-                d.anomalies = d.anomalies.saturating_add(1);
-                d.anomaly_latched = true;
+                self.state.diagnostics.note_anomaly();
                 self.state.observer_restart = true;
             }
         }
@@ -473,9 +478,11 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         }
     }
 
-    /// [`Controller::update`] after a non-finite filter state: records the
-    /// sample and starts the filter afresh from the window (bounded,
-    /// O(N²·M)), keeping β_law and the noise level. Cold and out of line, so
+    /// [`Controller::update`] on the sample after the hand-over, and after a
+    /// non-finite filter state: records the sample and starts the filter
+    /// (bounded, O(N²·M)) — from the window and the hand-over's start, or,
+    /// after an anomaly, from the current output alone (the running phase
+    /// does not keep the window), keeping β_law and the noise level. Cold and out of line, so
     /// that its frame is not stacked on the running phase's.
     #[cold]
     #[inline(never)]

@@ -144,9 +144,6 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     pub(crate) t_pow: [F; N],
     /// K̃_j = K_j·T^{ρ−j}: the gains on z (for the dither's response).
     pub(crate) k_z: [F; N],
-    /// T^ρ: ζ = T^ρ·β, and 1/T^ρ.
-    pub(crate) t_rho: F,
-    pub(crate) inv_t_rho: F,
     /// q·T^{2ρ+1}: the covariance unit.
     pub(crate) unit: F,
     /// C(2ρ+2, ρ+1): the certificate's residual variance per σ².
@@ -195,8 +192,6 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             inv_t_pow,
             t_pow,
             k_z,
-            t_rho: F::from_f64(libm::pow(t, rho as f64)),
-            inv_t_rho: F::from_f64(libm::pow(t, -(rho as f64))),
             unit: F::from_f64(st.alpha_drift.to_f64() * libm::pow(t, (2 * rho + 1) as f64)),
             residual_per_sigma2: F::from_f64(libm::round(binom)),
             sigma2_floor: F::from_f64(y_res * y_res / 12.0),
@@ -213,6 +208,18 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
                 F::one()
             },
         }
+    }
+
+    /// T^ρ (ζ = T^ρ·β): the last entry of D.
+    #[inline(always)]
+    pub(crate) fn t_rho(&self) -> F {
+        self.t_pow[N - 1]
+    }
+
+    /// 1/T^ρ.
+    #[inline(always)]
+    pub(crate) fn inv_t_rho(&self) -> F {
+        self.inv_t_pow[N - 1]
     }
 
     /// |β| clamped into the prior, with the declared sign.
@@ -397,14 +404,14 @@ impl<F: Real, const N: usize> Observer<F, N> {
         };
         self.e2 = e2;
         self.e2_fast = e2;
-        let wide = om.beta_max * om.t_rho;
-        let bv = start.beta_variance * om.t_rho * om.t_rho;
+        let wide = om.beta_max * om.t_rho();
+        let bv = start.beta_variance * om.t_rho() * om.t_rho();
         self.piv = if bv.is_finite() && bv < wide * wide {
             bv
         } else {
             wide * wide
         } / e2;
-        self.zeta = beta * om.t_rho;
+        self.zeta = beta * om.t_rho();
         self.zeta_f = self.zeta;
         self.set_law(om, law.0, law.1);
         self.riccati_predict();
@@ -415,7 +422,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
 
     /// The IV estimate β̂ = ζ̂/T^ρ.
     pub(crate) fn beta_estimate(&self, om: &ObserverModel<F, N>) -> F {
-        self.zeta / om.t_rho
+        self.zeta / om.t_rho()
     }
 
     /// Installs the law u = (q·x̄̂ + c)/β (q over the unscaled extended
@@ -530,7 +537,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         // σₑ²·(P²·M + P·(1 − λ)): the IV variance, plus the prior's share
         // (which dominates before the instruments carry information).
         let var = self.e2 * (self.piv * self.piv * self.m + self.piv.fabs() * om.one_minus_lambda);
-        let beta = zeta * om.inv_t_rho;
+        let beta = zeta * om.inv_t_rho();
         let k2 = F::from_f64(ACCEPT_STANDARD_ERRORS * ACCEPT_STANDARD_ERRORS);
         let certain = zeta > F::zero()
             && zeta * zeta > k2 * var
@@ -538,7 +545,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             && beta <= om.beta_max
             && self.seen >= MIN_IV_SAMPLES;
         // SE² = var/T^{2ρ}; √ by one Newton step from the last value.
-        let se2 = var * om.inv_t_rho * om.inv_t_rho;
+        let se2 = var * om.inv_t_rho() * om.inv_t_rho();
         let s = self.se;
         self.se = if s > F::zero() && s.is_finite() {
             (s + se2 / s) * F::from_f64(0.5)
@@ -592,7 +599,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         for j in 0..rho {
             kd = kd + om.k_z[j] * self.zd[j];
         }
-        let ud = kd * self.inv_beta_law * om.inv_t_rho + d;
+        let ud = kd * self.inv_beta_law * om.inv_t_rho() + d;
         self.zd = chain_step(&self.zd, kd + self.zeta_f * d);
         for (s, uu) in [(&mut self.s, u), (&mut self.sd, ud)] {
             // (I − L·e₀ᵀ)·s, then Ã·(…) + g·u.

@@ -417,7 +417,7 @@ impl Scenario {
     /// Runs ddfl only.
     pub fn run_ddfl(&self) -> Result<RunResult, String> {
         let mut ctl = self.controller.build()?;
-        self.run_one(Role::Ddfl, ctl.as_mut())
+        self.run_with(Role::Ddfl, ctl.as_mut())
     }
 
     /// Runs `ctl` (any controller) on this scenario's plant and loop, as `role`.
@@ -426,10 +426,6 @@ impl Scenario {
         role: Role,
         ctl: &mut dyn SampledController,
     ) -> Result<RunResult, String> {
-        self.run_one(role, ctl)
-    }
-
-    fn run_one(&self, role: Role, ctl: &mut dyn SampledController) -> Result<RunResult, String> {
         let (plant, z0) = self.plant.build()?;
         let trace = simulate(plant.as_ref(), ctl, &z0, &self.loop_options());
         if let Some(f) = plant.failure() {
@@ -449,7 +445,7 @@ impl Scenario {
     pub fn run_all(&self) -> Result<Vec<RunResult>, String> {
         let mut out = vec![self.run_ddfl()?];
         if self.baselines.oracle {
-            out.push(self.run_one(Role::Oracle, &mut Oracle::new(self.controller.gains()))?);
+            out.push(self.run_with(Role::Oracle, &mut Oracle::new(self.controller.gains()))?);
         }
         if let Some(w) = self.baselines.adrc_omega_o {
             let mut adrc = Adrc::new(
@@ -458,10 +454,10 @@ impl Scenario {
                 w,
                 self.controller.build()?,
             );
-            out.push(self.run_one(Role::Adrc, &mut adrc)?);
+            out.push(self.run_with(Role::Adrc, &mut adrc)?);
             if let Some(b0) = self.baselines.adrc_b0 {
                 let mut twin = Adrc::with_b0(self.controller.gains(), self.controller.t(), w, b0);
-                out.push(self.run_one(Role::AdrcB0, &mut twin)?);
+                out.push(self.run_with(Role::AdrcB0, &mut twin)?);
             }
         }
         Ok(out)
