@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Footprint of the controller on Cortex-M4F (thumbv7em-none-eabihf):
-# .text/.rodata of the f32 rho = 2 controller (opt-level "s" and 3), its RAM,
+# .text/.rodata of the f32 rho = 2 controller (opt-level "s", 3, and 3 with
+# ddfl-core's feature vsqrt: the build scripts/target.sh checks), its RAM,
 # the worst-case stack of the step, and the slow operations it uses.
 #   bash scripts/footprint.sh [--check]
 # --check: exit non-zero unless the firmware targets hold: f32 rho=2 step
@@ -44,10 +45,14 @@ echo "|---|---|---|---|"
 # Ask cargo where it builds (CARGO_TARGET_DIR is honoured).
 ffi_target=$(cargo metadata --format-version 1 --no-deps --manifest-path ffi/Cargo.toml |
     python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
-for profile in release release-o3; do
-    (cd ffi && cargo build -q --profile "$profile" --target "$tgt")
-    lib="$ffi_target/$tgt/$profile/libddfl_ffi.a"
+for build in release release-o3 release-o3:vsqrt; do
+    profile=${build%%:*}
+    features=$([ "$build" = release-o3:vsqrt ] && echo vsqrt || echo "")
+    (cd ffi && cargo build -q --profile "$profile" --target "$tgt" --features "$features" \
+        --target-dir "$ffi_target/${features:-plain}")
+    lib="$ffi_target/${features:-plain}/$tgt/$profile/libddfl_ffi.a"
     opt=$([ "$profile" = release ] && echo '"s"' || echo 3)
+    [ -n "$features" ] && opt="$opt, vsqrt"
     link "$lib" "$work/ps.elf" $per_sample
     link "$lib" "$work/all.elf" $everything
     echo "| opt-level $opt | step, step_missed (excitation + identification + running) | $(sizes "$work/ps.elf") |"

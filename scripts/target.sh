@@ -7,67 +7,109 @@
 # painted stack high-water; and whether every u and status is bit-identical
 # to the host's (an FNV-1a hash over all samples; harness/src/probe.rs is
 # the one source of all runs).
-#   bash scripts/target.sh [--json FILE]
+#   bash scripts/target.sh [--check] [--json FILE]
+# Builds: "speed" (the recommended firmware build, checked: opt-level 3,
+# ddfl-core's feature vsqrt; harness/Cargo.toml) on the M4F and the M7, and
+# "size" (opt-level "s", no vsqrt: the crate without unsafe) on the M4F.
+# --check: also exit 1 unless the speed build's f32 rho = 2, m = 3 (the
+# paper's shape) meets the targets, in thumb instructions per call (max over
+# the calls): running <= 250, excitation <= 1000, every phase <= 1500. The
+# limits can be overridden (to see the check fail) with
+# DDFL_TARGET_LIMITS="running=250,excitation=1000,all=1500".
 # Method: QEMU's -icount shift=7 advances virtual time by 2^7 ns per
 # instruction; SysTick, clocked at the 25 MHz system clock, counts 3.2 ticks
 # per instruction. Reported: round((ticks - empty-measurement ticks) / 3.2),
 # resolution 1 instruction; QEMU is not cycle-accurate.
 # Needs qemu-system-arm (Debian: apt-get install qemu-system-arm) and
-# rustup target add thumbv7em-none-eabihf. Exit status 1 if not bit-identical.
+# rustup target add thumbv7em-none-eabihf. Exit status 1 if any build is not
+# bit-identical (or, with --check, a target is exceeded).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-json=""
-[ "${1:-}" = "--json" ] && json="${2:?--json needs a file}"
+json="" check=0
+while [ $# -gt 0 ]; do
+    case "$1" in
+    --json) json="${2:?--json needs a file}"; shift 2 ;;
+    --check) check=1; shift ;;
+    *) echo "usage: $0 [--check] [--json FILE]" >&2; exit 2 ;;
+    esac
+done
 command -v qemu-system-arm >/dev/null || { echo "qemu-system-arm is not installed" >&2; exit 2; }
 host=$(cargo run -q --release --example target_probe)
-# Cortex-M4F (mps2-an386): the f32 shapes.
-target=$(cd harness && timeout 120 cargo run -q --release)
-# Cortex-M7 (mps2-an500): the f64 shapes, built for its double-precision FPU
-# (-C target-cpu=cortex-m7) into a target directory of its own.
-m7_dir=$(cd harness && cargo metadata --format-version 1 --no-deps |
-    python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')/m7
+target_dir=$(cd harness && cargo metadata --format-version 1 --no-deps |
+    python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
+qemu() { # machine, cpu, elf
+    timeout 120 qemu-system-arm -machine "$1" -cpu "$2" -nographic \
+        -semihosting-config enable=on,target=native -icount shift=7 -kernel "$3"
+}
+elf() { echo "$target_dir/$1/thumbv7em-none-eabihf/release/ddfl-target"; }
+# speed, M4F (the f32 shapes) and M7 (the f64 shapes, built for its
+# double-precision FPU with -C target-cpu=cortex-m7).
+(cd harness && cargo build -q --release --features vsqrt --target-dir "$target_dir/speed")
 (cd harness && RUSTFLAGS="-C link-arg=-Tlink.x -C target-cpu=cortex-m7" \
-    cargo build -q --release --features m7 --target-dir "$m7_dir")
-target_m7=$(timeout 120 qemu-system-arm -machine mps2-an500 -cpu cortex-m7 -nographic \
-    -semihosting-config enable=on,target=native -icount shift=7 \
-    -kernel "$m7_dir/thumbv7em-none-eabihf/release/ddfl-target")
-target="$target
-$target_m7"
-python3 - "$host" "$target" "$json" <<'PY'
+    cargo build -q --release --features m7 --target-dir "$target_dir/m7")
+# size, M4F: no unsafe, opt-level "s".
+(cd harness && cargo build -q --release --target-dir "$target_dir/size" \
+    --config 'profile.release.opt-level="s"')
+speed="$(qemu mps2-an386 cortex-m4 "$(elf speed)")
+$(qemu mps2-an500 cortex-m7 "$(elf m7)")"
+size=$(qemu mps2-an386 cortex-m4 "$(elf size)")
+python3 - "$host" "$speed" "$size" "$json" "$check" "${DDFL_TARGET_LIMITS:-running=250,excitation=1000,all=1500}" <<'PY'
 import json, re, sys
-host, target, out = sys.argv[1], sys.argv[2], sys.argv[3]
-# Each machine's output block carries its own calibration.
-blocks = [b for b in re.split(r"(?=calibration empty=)", target) if b.startswith("calibration")]
+host, speed, size, out, check, limits = sys.argv[1:7]
 hosts = dict(re.findall(r"shape ([\w:]+) hash (\w+) samples", host))
-doc, identical = {}, True
-print("| shape | phase | calls | median instructions | max instructions |")
-print("|---|---|---|---|---|")
-cal = []
-for block in blocks:
-  empty, loop = map(int, re.search(r"calibration empty=(\d+) nop1000=(\d+)", block).groups())
-  ins = lambda t, e=empty: round((t - e) / 3.2)
-  cal.append(ins(loop))
-  for shape, h, n, stack in re.findall(r"shape ([\w:]+) hash (\w+) samples (\d+) stack (\d+)", block):
-      phases = {}
-      for ph, calls, mx, med in re.findall(rf"shape {shape} phase (\w+) calls=(\d+) max=(\d+) median=(\d+)", block):
-          if int(calls):
-              phases[ph] = {"calls": int(calls), "max": ins(int(mx)), "median": ins(int(med))}
-      for ph, p in phases.items():
-          print(f"| {shape} | {ph} | {p['calls']} | {p['median']} | {p['max']} |")
-      allmax = max(p["max"] for p in phases.values())
-      print(f"| {shape} | all | {sum(p['calls'] for p in phases.values())} | | {allmax} |")
-      same = hosts.get(shape) == h
-      identical &= same
-      doc[shape] = {k: {"max": v["max"], "median": v["median"]} for k, v in phases.items()}
-      doc[shape]["all"] = {"max": allmax}
-      doc[shape]["stack_bytes"] = int(stack)
-      print(f"{shape}: {n} samples, bit-identical to the host: {'yes' if same else 'NO'}; stack high-water {stack} B")
-identical &= len(hosts) == len(doc) and len(doc) > 0
-print(f"calibration (M4F, M7): a 1000-iteration loop of 3 instructions = {cal} instructions")
-print(f"all shapes bit-identical: {'yes' if identical else 'NO'}")
+limits = {k: int(v) for k, v in (kv.split("=") for kv in limits.split(","))}
+
+def parse(target, label):
+    """The table of one build; returns (doc, identical, calibrations)."""
+    # Each machine's output block carries its own calibration.
+    blocks = [b for b in re.split(r"(?=calibration empty=)", target) if b.startswith("calibration")]
+    doc, identical, cal = {}, True, []
+    print(f"\n{label}\n")
+    print("| shape | phase | calls | median instructions | max instructions |")
+    print("|---|---|---|---|---|")
+    notes = []
+    for block in blocks:
+        empty, loop = map(int, re.search(r"calibration empty=(\d+) nop1000=(\d+)", block).groups())
+        ins = lambda t, e=empty: round((t - e) / 3.2)
+        cal.append(ins(loop))
+        for shape, h, n, stack in re.findall(r"shape ([\w:]+) hash (\w+) samples (\d+) stack (\d+)", block):
+            phases = {}
+            for ph, calls, mx, med in re.findall(rf"shape {shape} phase (\w+) calls=(\d+) max=(\d+) median=(\d+)", block):
+                if int(calls):
+                    phases[ph] = {"calls": int(calls), "max": ins(int(mx)), "median": ins(int(med))}
+            for ph, p in phases.items():
+                print(f"| {shape} | {ph} | {p['calls']} | {p['median']} | {p['max']} |")
+            allmax = max(p["max"] for p in phases.values())
+            print(f"| {shape} | all | {sum(p['calls'] for p in phases.values())} | | {allmax} |")
+            same = hosts.get(shape) == h
+            identical &= same
+            doc[shape] = {k: {"max": v["max"], "median": v["median"]} for k, v in phases.items()}
+            doc[shape]["all"] = {"max": allmax}
+            doc[shape]["stack_bytes"] = int(stack)
+            notes.append(f"{shape}: {n} samples, bit-identical to the host: {'yes' if same else 'NO'}; stack high-water {stack} B")
+    print()
+    print("\n".join(notes))
+    print(f"calibration: a 1000-iteration loop of 3 instructions = {cal} instructions")
+    return doc, identical
+
+doc, identical = parse(speed, "speed build (opt-level 3, vsqrt; M4F f32, M7 f64)")
+identical &= set(doc) == set(hosts)
+size_doc, size_identical = parse(size, 'size build (opt-level "s", no vsqrt; M4F f32)')
+identical &= size_identical and set(size_doc) == {s for s in hosts if s.startswith("f32")}
+print(f"\nall shapes of all builds bit-identical: {'yes' if identical else 'NO'}")
+failed = []
+if check == "1":
+    for shape in ("f32_r2_m3:chain", "f32_r2_m3:case1"):
+        for phase, limit in limits.items():
+            got = doc.get(shape, {}).get(phase, {}).get("max")
+            if got is None or got > limit:
+                failed.append(f"{shape} {phase}: {got} > {limit}")
+    print("targets (" + ", ".join(f"{k} <= {v}" for k, v in limits.items()) + "): "
+          + ("met" if not failed else "MISSED: " + "; ".join(failed)))
 if out:
     doc["bit_identical"] = identical
     doc["stack_bytes"] = max(v["stack_bytes"] for v in doc.values() if isinstance(v, dict))
+    doc["size_build"] = size_doc
     json.dump(doc, open(out, "w"), indent=2)
-sys.exit(0 if identical else 1)
+sys.exit(0 if identical and not failed else 1)
 PY

@@ -1,6 +1,7 @@
 //! The controller: its changing state beside the fixed [`Config`], phases (exciting → running, refused) and
 //! the per-sample entry points that firmware calls.
 
+use crate::real::all_finite;
 use crate::{
     Certificate, Config, ConfigError, ExcitationSource, Gains, Identification, Model, Observer,
     Real, Reconstruction, Reference, Refusal, SafeAction, SampleFault, Settings, Window,
@@ -410,7 +411,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         if let Stage::Running(r) = &mut self.state.stage {
             if let (Some(yk), true) = (y, r.ready && fault.is_none()) {
                 let x = r.estimate(&self.config.model, yk, self.state.window.y[0]);
-                if x.iter().all(|v| v.is_finite()) {
+                if all_finite(&x) {
                     estimate = Some(Estimate::from_extended(&x));
                 } else {
                     fault = Some(SampleFault::Anomaly);
@@ -458,7 +459,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             let d = o.dither;
             o.update(om, y, p.u, d, d_next);
             let x = o.estimate(om);
-            if x.iter().all(|v| v.is_finite()) && o.pre.is_finite() && o.w.is_finite() {
+            if all_finite(&x) && all_finite(&[o.pre, o.w]) {
                 if y.is_some() {
                     estimate = Some(Estimate::from_extended(&x));
                 }

@@ -51,7 +51,11 @@
 //! With the `serde` feature (off by default; `no_std`), [`Settings`] and
 //! [`Excitation`] read and write the scenario files' `[controller]` table.
 #![cfg_attr(not(test), no_std)]
-#![forbid(unsafe_code)]
+// The one exception, feature `vsqrt` (the FPU's square root on hard-float
+// Arm, real.rs), is audited there; without the feature `unsafe` is
+// forbidden.
+#![cfg_attr(not(feature = "vsqrt"), forbid(unsafe_code))]
+#![cfg_attr(feature = "vsqrt", deny(unsafe_code))]
 
 mod alias;
 mod config;

@@ -63,6 +63,7 @@ const INV_FACTORIAL_F32: [f32; 17] = {
 /// thumbv7em at opt-level "s" it grew the step's code to 8.9 KB and its
 /// stack to 368 B (`scripts/instructions.sh` and `scripts/footprint.sh` on
 /// that variant, which was not kept). This 32-bit loop keeps both small.
+#[cfg(not(all(feature = "vsqrt", target_arch = "arm", target_abi = "eabihf")))]
 #[inline(always)]
 fn sqrt_f32(x: f32) -> f32 {
     let bits = x.to_bits();
@@ -110,6 +111,43 @@ fn sqrt_f32(x: f32) -> f32 {
     }
     let out = (q >> 1) as i32 + 0x3f00_0000 + (exp << 23);
     f32::from_bits(out as u32)
+}
+
+/// √x by the FPU's VSQRT.F32 (feature `vsqrt`, hard-float Arm targets
+/// only): one instruction, 14 cycles on a Cortex-M4F, correctly rounded in
+/// round-to-nearest, like the integer [`sqrt_f32`] it replaces bit for bit
+/// on every finite input (scripts/target.sh compares the hashes; a NaN
+/// operand may come out with another payload, which no output of the
+/// controller carries).
+///
+/// The crate's one use of `unsafe`, audited: three register-to-register
+/// instructions (VMOV in, VSQRT.F32, VMOV out) that touch no memory and no
+/// stack and leave the condition flags alone (VSQRT sets only FPSCR's
+/// cumulative exception bits). The reason, measured (scripts/target.sh, f32 ρ = 2, m = 3):
+/// the integer root costs about 200 thumb instructions, and the thirteen of
+/// the certificate make most of the hand-over sample (README, "On the
+/// target").
+#[cfg(all(feature = "vsqrt", target_arch = "arm", target_abi = "eabihf"))]
+#[allow(unsafe_code)]
+#[inline(always)]
+fn sqrt_f32(x: f32) -> f32 {
+    let r: u32;
+    // SAFETY: register-to-register instructions only. The operands pass in
+    // core registers because stable Rust allows an S-register operand only
+    // with the `vfp2` (double-precision) feature, which the M4F lacks; s14
+    // is declared clobbered. The options state what the code does not do.
+    unsafe {
+        core::arch::asm!(
+            "vmov s14, {x}",
+            "vsqrt.f32 s14, s14",
+            "vmov {r}, s14",
+            x = in(reg) x.to_bits(),
+            r = lateout(reg) r,
+            out("s14") _,
+            options(pure, nomem, nostack, preserves_flags)
+        );
+    }
+    f32::from_bits(r)
 }
 
 impl Real for f32 {
@@ -164,4 +202,15 @@ impl Real for f64 {
     fn inv_factorial(n: usize) -> Self {
         INV_FACTORIAL_F64.get(n).copied().unwrap_or(0.0)
     }
+}
+
+/// Whether every entry of `v` is finite, in floating-point arithmetic: the
+/// sum of the differences x − x is +0 exactly when all are finite and NaN
+/// otherwise (∞ − ∞ and NaN − NaN are NaN). One subtraction and one
+/// addition per entry and a single comparison, instead of a bit test and a
+/// branch per entry.
+#[inline(always)]
+#[allow(clippy::eq_op)] // x − x is the point: +0 for finite x, NaN otherwise.
+pub(crate) fn all_finite<F: Real>(v: &[F]) -> bool {
+    v.iter().fold(F::zero(), |acc, &x| acc + (x - x)) == F::zero()
 }

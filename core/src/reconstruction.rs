@@ -171,7 +171,7 @@ impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
     }
 
     /// Prepares the next sample's terms from the window after this sample.
-    /// Fixed cost: M subtractions and (N+1)·2M multiply-adds.
+    /// Fixed cost: M − 1 subtractions and (N+1)·(2M − 1) multiply-adds.
     #[inline(always)]
     pub(crate) fn prepare<const RHO: usize>(
         &mut self,
@@ -181,10 +181,15 @@ impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
         let y0 = w.y[0];
         // Column by column, so that the N + 1 independent accumulators
         // advance together (vectorizable across rows).
+        // Column 0 has no y term: its difference y(k) − y(k) is zero.
         let mut acc = [F::zero(); N];
         acc[0] = y0;
-        let mut acc_u = self.law.s * y0 + self.law.c;
-        for t in 0..M {
+        let u0 = w.u[0];
+        for i in 0..N {
+            acc[i] = acc[i] + self.g[i][0] * u0;
+        }
+        let mut acc_u = self.law.s * y0 + self.law.c + self.law.wu[0] * u0;
+        for t in 1..M {
             let (dt, ut) = (w.y[t] - y0, w.u[t]);
             for i in 0..N {
                 acc[i] = acc[i] + model.p_next[i][t] * dt + self.g[i][t] * ut;

@@ -7,6 +7,7 @@
 //! The data's way through a simulation: [`plant`] and [`plants`] →
 //! [`integrate`] → [`sampled_loop`] (driving a [`controllers::SampledController`])
 //! → [`report`].
+#![forbid(unsafe_code)]
 
 pub mod baselines;
 pub mod cli;
