@@ -408,6 +408,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         let mut fault = p.fault;
         let mut estimate = None;
         let mut y = p.y;
+        // The phase follows from the stage known here (no second dispatch).
+        let mut phase = Phase::Recovering;
         if let Stage::Running(r) = &mut self.state.stage {
             if let (Some(yk), true) = (y, r.ready && fault.is_none()) {
                 let x = r.estimate(&self.config.model, yk, self.state.window.y[0]);
@@ -421,10 +423,13 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             }
             self.state.window.push(y, p.u);
             r.prepare(&self.config.model, &self.state.window);
+            if r.ready {
+                phase = Phase::Running;
+            }
         }
         Output {
             u: p.u,
-            phase: self.phase(),
+            phase,
             estimate,
             fault,
         }
@@ -457,8 +462,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
                 None => F::zero(),
             };
             let d = o.dither;
-            o.update(om, y, p.u, d, d_next);
-            let x = o.estimate(om);
+            let z_post = o.update(om, y, p.u, d, d_next);
+            let x = Observer::estimate(om, z_post);
             if all_finite(&x) && all_finite(&[o.pre, o.w]) {
                 if y.is_some() {
                     estimate = Some(Estimate::from_extended(&x));
@@ -473,7 +478,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         }
         Output {
             u: p.u,
-            phase: self.phase(),
+            phase: Phase::Running,
             estimate,
             fault,
         }

@@ -87,8 +87,6 @@ const MIN_IV_SAMPLES: u16 = 50;
 pub(crate) struct Observer<F, const N: usize> {
     /// ẑ⁻(k): the predicted scaled state for the coming sample.
     pub(crate) z: [F; N],
-    /// ẑ(k) after the last correction (the reported estimate, scaled).
-    pub(crate) z_post: [F; N],
     /// Kalman gain L for the coming sample (scaled coordinates).
     pub(crate) gain: [F; N],
     /// P⁻ (units of q·T^{2ρ+1}), until frozen.
@@ -268,7 +266,13 @@ fn q_tilde<F: Real>(rho: usize, i: usize, j: usize) -> F {
 fn chain_step<F: Real, const N: usize>(z: &[F; N], v: F) -> [F; N] {
     let mut next = [F::zero(); N];
     for (i, n) in next.iter_mut().enumerate() {
-        let mut acc = g::<F>(N - 1, i) * v;
+        // The last row has g = 0: its term is left out (−0 + x folds to x;
+        // 0·v would not fold).
+        let mut acc = if i + 1 < N {
+            g::<F>(N - 1, i) * v
+        } else {
+            -F::zero()
+        };
         for (k, zk) in z.iter().enumerate().skip(i) {
             acc = acc + a_tilde::<F>(i, k) * *zk;
         }
@@ -294,7 +298,6 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let z = F::zero();
         Self {
             z: [z; N],
-            z_post: [z; N],
             gain: [z; N],
             p: [[z; N]; N],
             r: z,
@@ -389,7 +392,6 @@ impl<F: Real, const N: usize> Observer<F, N> {
                 row[i] = big;
             }
         }
-        self.z_post = self.z;
         let se = start.beta_variance.root();
         self.se = se;
         let beta_law = om.clamp_beta(beta * om.sign + F::from_f64(START_UCB) * se);
@@ -451,9 +453,17 @@ impl<F: Real, const N: usize> Observer<F, N> {
 
     /// The update of sample k with y(k) (`None`: prediction only) and the
     /// applied u(k), whose dither part was `d`; `d_next` is the dither of
-    /// the coming sample. Fixed cost.
+    /// the coming sample. Returns ẑ(k) after the correction (scaled; see
+    /// [`Self::estimate`]). Fixed cost.
     #[inline(always)]
-    pub(crate) fn update(&mut self, om: &ObserverModel<F, N>, y: Option<F>, u: F, d: F, d_next: F) {
+    pub(crate) fn update(
+        &mut self,
+        om: &ObserverModel<F, N>,
+        y: Option<F>,
+        u: F,
+        d: F,
+        d_next: F,
+    ) -> [F; N] {
         let corrected = y.is_some();
         if let Some(y) = y {
             let e = y - self.z[0];
@@ -470,7 +480,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
                 }
             }
         }
-        self.z_post = self.z;
+        let z_post = self.z;
         self.accept(om);
         self.sensitivities(om, u, d, corrected);
         self.z = chain_step(&self.z, self.zeta_f * u);
@@ -501,6 +511,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         }
         self.dither = d_next;
         self.prepare();
+        z_post
     }
 
     /// One recursive-IV step with the prediction error `e`: regressor ψ =
@@ -595,7 +606,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let rho = N - 1;
         // The dither's noise-free closed-loop response ξ^(ρ) = K·ξ + β·d
         // (the law cancels α), and its share of u, K·ξ/β + d.
-        let mut kd = F::zero();
+        let mut kd = -F::zero(); // −0 + x folds to x
         for j in 0..rho {
             kd = kd + om.k_z[j] * self.zd[j];
         }
@@ -663,10 +674,11 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.w = self.q_l * self.inv_beta_law;
     }
 
-    /// x̄̂(k) unscaled: (ξ̂₁ … ξ̂_ρ, α̂).
+    /// x̄̂(k) unscaled, (ξ̂₁ … ξ̂_ρ, α̂), from the corrected scaled state
+    /// that [`Self::update`] returns.
     #[inline(always)]
-    pub(crate) fn estimate(&self, om: &ObserverModel<F, N>) -> [F; N] {
-        let mut x = self.z_post;
+    pub(crate) fn estimate(om: &ObserverModel<F, N>, z_post: [F; N]) -> [F; N] {
+        let mut x = z_post;
         for (xi, s) in x.iter_mut().zip(om.inv_t_pow.iter()) {
             *xi = *xi * *s;
         }
