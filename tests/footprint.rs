@@ -3,7 +3,7 @@
 //! no storage) fits in 704 bytes. The budget was 512 bytes before robust
 //! mode; its Kalman filter (state, gain, covariance) and closed-loop
 //! instrumental-variable estimator (the sensitivities, the dither's model)
-//! take 120 more (632 measured), for any mode: the mode is a run-time
+//! take 128 more (640 measured), for any mode: the mode is a run-time
 //! setting. README, "Footprint on Cortex-M4F".
 use ddfl::core_ctl::PaperController;
 

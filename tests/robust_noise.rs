@@ -12,7 +12,12 @@
 //! issue's targets (1 % and 3 %) and every run against 10 %. Band and
 //! chatter are compared with ADRC given the true b0 on the same seeds
 //! with a 25 % margin for the 8-seed medians (the 20-seed ratios are at
-//! most 0.97 for the band and 0.89 for the chatter).
+//! most 0.97 for the band and 0.89 for the chatter). At σ = 1e-2 no window
+//! fixes β (every one is refused) and the loop starts from the prior: the
+//! safety events are asserted as above (the 20-seed study: 0 of 20 in
+//! every cell; 10 of 20 diverged in case 1 when the filter started from
+//! the window's β̂ clamped into the whole prior), and band and chatter
+//! against ADRC as above (20-seed ratios 0.95 and 0.17).
 use ddfl::sim::noise_study::{cell, Cell, Contender, Sensor};
 
 const SEEDS: u64 = 8;
@@ -75,4 +80,29 @@ fn robust_mode_is_safe_with_a_12_bit_adc_in_f32() {
         check_safe(&c);
         assert!(c.beta_error_max <= 0.10, "{c:?}");
     }
+}
+
+#[test]
+fn robust_mode_is_safe_at_sigma_1e_2_from_the_prior() {
+    let s = Sensor::Noise(1e-2);
+    for who in [Contender::Robust, Contender::RobustF32] {
+        for case in [1u8, 2] {
+            let c = cell(case, who, s, SEEDS);
+            eprintln!(
+                "case {case} {who:?} σ 1e-2: diverged {} band {:.3e} chatter {:.3e} on prior {}",
+                c.diverged, c.band, c.chatter, c.refused
+            );
+            check_safe(&c);
+        }
+    }
+    let robust = cell(1, Contender::Robust, s, SEEDS);
+    let a20 = cell(1, Contender::Adrc20, s, SEEDS);
+    let a50 = cell(1, Contender::Adrc50, s, SEEDS);
+    let best_band = a20.band.min(a50.band);
+    eprintln!(
+        "σ 1e-2: band {:.3e} (ADRC best {best_band:.3e}), chatter {:.3e} (ADRC ω_o = 20 {:.3e})",
+        robust.band, robust.chatter, a20.chatter
+    );
+    assert!(robust.band <= 1.25 * best_band, "{robust:?}");
+    assert!(robust.chatter <= 1.25 * a20.chatter, "{robust:?}");
 }

@@ -649,9 +649,9 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     }
 
     /// Robust mode's start of the filter: an accepted window's β̂ and its
-    /// statistical variance; for a refused window, its β̂ clamped into the
-    /// prior with the window's variance (the prior's width when that is not
-    /// finite). The residual variance sets the noise gain.
+    /// statistical variance; for a refused window, its β̂ clamped into
+    /// [β_min, √(β_min·β_max)] with the window's variance (the prior's width
+    /// when that is not finite). The residual variance sets the noise gain.
     fn robust_start(&self, beta_hat: F) -> crate::observer::Start<F> {
         let om = &self.config.observer;
         let (b, var, res) = match self.state.certificate {
@@ -666,12 +666,22 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
                 residual_variance: res,
             };
         }
+        // The filter's input gain is clamped into the lower half of the prior
+        // in log scale, [β_min, √(β_min·β_max)]; the law's, below, starts
+        // from the upper confidence bound clamped into the whole prior.
+        // Over-estimating β is the safe side for the law, not for the
+        // filter: its extended state absorbs (β − β_f)·u, and with β_f near
+        // β_max (where half of the σ = 1e-2 windows of the noise study were
+        // clamped, 10·β) the lag of that large term diverged. A window's β̂
+        // that noise has shrunk towards 0 (errors in variables) stays
+        // usable. README, "Measurement noise: robust mode", and
+        // `examples/robust_prior_margin.rs`.
         let signed = b * om.sign;
         let m = if signed.is_finite() && signed > om.beta_min {
-            if signed < om.beta_max {
+            if signed < om.beta_center {
                 signed
             } else {
-                om.beta_max
+                om.beta_center
             }
         } else {
             om.beta_min

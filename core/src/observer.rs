@@ -159,6 +159,9 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     /// The prior on |β| and the declared sign (+1/−1).
     pub(crate) beta_min: F,
     pub(crate) beta_max: F,
+    /// √(β_min·β_max): where the filter starts after an uninformative
+    /// window.
+    pub(crate) beta_center: F,
     pub(crate) sign: F,
 }
 
@@ -200,6 +203,7 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             exploration_samples: explore.clamp(0.0, 65_535.0) as u16,
             beta_min: st.beta_min,
             beta_max,
+            beta_center: F::from_f64(libm::sqrt(st.beta_min.to_f64() * beta_max.to_f64())),
             sign: if st.beta_sign == Some(crate::Sign::Negative) {
                 -F::one()
             } else {
