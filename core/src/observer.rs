@@ -152,6 +152,8 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     pub(crate) lambda: F,
     pub(crate) one_minus_lambda: F,
     pub(crate) inv_lambda: F,
+    /// ε·λ: the IV step's smallest usable denominator.
+    pub(crate) den_floor: F,
     /// The relative standard error of β̂ below which the dither shrinks.
     pub(crate) beta_accuracy: F,
     /// Closed-loop samples of full dither (the exploration time / T).
@@ -199,6 +201,7 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             lambda: F::from_f64(lambda),
             one_minus_lambda: F::from_f64(1.0 - lambda),
             inv_lambda: F::from_f64(1.0 / lambda),
+            den_floor: F::epsilon() * F::from_f64(lambda),
             beta_accuracy: st.beta_accuracy,
             exploration_samples: explore.clamp(0.0, 65_535.0) as u16,
             beta_min: st.beta_min,
@@ -534,7 +537,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let den = lambda + psi * pz;
         // A vanishing or non-finite denominator (no information, or an
         // overflow) skips the step; P is kept as it was.
-        if !(den.fabs() > F::epsilon() * lambda && den.is_finite()) {
+        if !(den.fabs() > om.den_floor && den.is_finite()) {
             return;
         }
         let inv = F::one() / den;
