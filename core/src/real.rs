@@ -114,19 +114,20 @@ fn sqrt_f32(x: f32) -> f32 {
 }
 
 /// √x by the FPU's VSQRT.F32 (feature `vsqrt`, hard-float Arm targets
-/// only): one instruction, 14 cycles on a Cortex-M4F, correctly rounded in
-/// round-to-nearest, like the integer [`sqrt_f32`] it replaces bit for bit
-/// on every finite input (scripts/target.sh compares the hashes; a NaN
-/// operand may come out with another payload, which no output of the
-/// controller carries).
+/// only): 14 cycles on a Cortex-M4F, correctly rounded in round-to-nearest
+/// like the integer root it replaces, so bit for bit the same on every
+/// finite input (scripts/target.sh compares the hashes; a NaN operand may
+/// come out with another payload, which no output of the controller
+/// carries).
 ///
 /// The crate's one use of `unsafe`, audited: three register-to-register
 /// instructions (VMOV in, VSQRT.F32, VMOV out) that touch no memory and no
 /// stack and leave the condition flags alone (VSQRT sets only FPSCR's
-/// cumulative exception bits). The reason, measured (scripts/target.sh, f32 ρ = 2, m = 3):
-/// the integer root costs about 200 thumb instructions, and the thirteen of
-/// the certificate make most of the hand-over sample (README, "On the
-/// target").
+/// cumulative exception bits). The reason, measured (scripts/target.sh,
+/// f32 ρ = 2, m = 3): the integer root costs about 200 thumb instructions,
+/// and the thirteen of the certificate made the hand-over sample 6,211
+/// instructions; with VSQRT it is 986 (README, "On an emulated Cortex-M4F
+/// and Cortex-M7").
 #[cfg(all(feature = "vsqrt", target_arch = "arm", target_abi = "eabihf"))]
 #[allow(unsafe_code)]
 #[inline(always)]
