@@ -1,9 +1,11 @@
 //! How robust mode's start depends on where the true β sits in the prior:
 //! the paper's plant (β = 2), T = 0.02, 30 s, seeds 1–20, robust mode as the
 //! noise study configures it but with other priors [β_min, β_max]. A
-//! refused window starts the filter at the prior's logarithmic centre
-//! √(β_min·β_max) and the law at β_max, so the priors below put the centre
-//! at β/3…2β and β_max at 5β…40β. README, "Measurement noise: robust mode".
+//! refused window starts the filter from its β̂ clamped into
+//! [β_min, √(β_min·β_max)] (up to the prior's logarithmic centre) and the
+//! law from the upper confidence bound clamped into the prior (β_max at
+//! σ = 1e-2), so the priors below put the centre at β/3…2β and β_max at
+//! 5β…40β. README, "Measurement noise: robust mode".
 //!
 //! `cargo run --release --example robust_prior_margin`
 use ddfl::sim::noise_study::{scenario, Contender, Sensor};

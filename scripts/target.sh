@@ -60,7 +60,7 @@ hosts = dict(re.findall(r"shape ([\w:]+) hash (\w+) samples", host))
 limits = {k: int(v) for k, v in (kv.split("=") for kv in limits.split(","))}
 
 def parse(target, label):
-    """The table of one build; returns (doc, identical, calibrations)."""
+    """Prints the table of one build; returns (doc, identical)."""
     # Each machine's output block carries its own calibration.
     blocks = [b for b in re.split(r"(?=calibration empty=)", target) if b.startswith("calibration")]
     doc, identical, cal = {}, True, []

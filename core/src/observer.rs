@@ -161,8 +161,8 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     /// The prior on |β| and the declared sign (+1/−1).
     pub(crate) beta_min: F,
     pub(crate) beta_max: F,
-    /// √(β_min·β_max): where the filter starts after an uninformative
-    /// window.
+    /// √(β_min·β_max), the prior's logarithmic centre: the upper bound of
+    /// the filter's start after a refused window (`Controller::robust_start`).
     pub(crate) beta_center: F,
     pub(crate) sign: F,
 }
