@@ -16,6 +16,11 @@
 # the calls): running <= 250, excitation <= 1000, every phase <= 1500. The
 # limits can be overridden (to see the check fail) with
 # DDFL_TARGET_LIMITS="running=250,excitation=1000,all=1500".
+# --json FILE: {"<shape>": {"<phase>": {"max": N, "median": N}, ...},
+# "bit_identical": bool, "stack_bytes": N} with shapes named like the
+# benches (f32_r2_m3) and phases excitation, handover, running, fault, all
+# (each the larger over the two streams); "streams" has the per-stream
+# figures and stacks, "size_build" the opt-level "s" build's.
 # Method: QEMU's -icount shift=7 advances virtual time by 2^7 ns per
 # instruction; SysTick, clocked at the 25 MHz system clock, counts 3.2 ticks
 # per instruction. Reported: round((ticks - empty-measurement ticks) / 3.2),
@@ -79,12 +84,9 @@ def parse(target, label):
                     phases[ph] = {"calls": int(calls), "max": ins(int(mx)), "median": ins(int(med))}
             for ph, p in phases.items():
                 print(f"| {shape} | {ph} | {p['calls']} | {p['median']} | {p['max']} |")
-            allmax = max(p["max"] for p in phases.values())
-            print(f"| {shape} | all | {sum(p['calls'] for p in phases.values())} | | {allmax} |")
             same = hosts.get(shape) == h
             identical &= same
             doc[shape] = {k: {"max": v["max"], "median": v["median"]} for k, v in phases.items()}
-            doc[shape]["all"] = {"max": allmax}
             doc[shape]["stack_bytes"] = int(stack)
             notes.append(f"{shape}: {n} samples, bit-identical to the host: {'yes' if same else 'NO'}; stack high-water {stack} B")
     print()
@@ -106,10 +108,25 @@ if check == "1":
                 failed.append(f"{shape} {phase}: {got} > {limit}")
     print("targets (" + ", ".join(f"{k} <= {v}" for k, v in limits.items()) + "): "
           + ("met" if not failed else "MISSED: " + "; ".join(failed)))
+def by_shape(streams):
+    """The issue's layout: one entry per shape (named like the benches),
+    each phase's max and median the larger over the two streams."""
+    shapes = {}
+    for key, phases in streams.items():
+        entry = shapes.setdefault(key.split(":")[0], {})
+        for ph, v in phases.items():
+            if ph != "stack_bytes":
+                e = entry.setdefault(ph, {"max": 0, "median": 0})
+                e["max"], e["median"] = max(e["max"], v["max"]), max(e["median"], v["median"])
+    return shapes
+
 if out:
-    doc["bit_identical"] = identical
-    doc["stack_bytes"] = max(v["stack_bytes"] for v in doc.values() if isinstance(v, dict))
-    doc["size_build"] = size_doc
-    json.dump(doc, open(out, "w"), indent=2)
+    result = by_shape(doc)
+    result["bit_identical"] = identical
+    result["stack_bytes"] = max(v["stack_bytes"] for v in doc.values())
+    # Per stream, with each one's painted stack; and the size build.
+    result["streams"] = doc
+    result["size_build"] = {"shapes": by_shape(size_doc), "streams": size_doc}
+    json.dump(result, open(out, "w"), indent=2)
 sys.exit(0 if identical and not failed else 1)
 PY

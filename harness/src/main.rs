@@ -105,7 +105,8 @@ fn main() -> ! {
                 stack = stack.max(high_water());
                 t
             });
-            for (phase, c) in PHASE_NAMES.iter().zip(r.phases.iter()) {
+            let phases = PHASE_NAMES.iter().copied().zip(r.phases.iter());
+            for (phase, c) in phases.chain(core::iter::once(("all", &r.all))) {
                 hprintln!(
                     "shape {}:{} phase {} calls={} max={} median={}",
                     name.0,

@@ -25,6 +25,8 @@ pub const PROBE_SAMPLES: usize = 600;
 pub struct ProbeResult {
     /// excitation, handover, running, fault.
     pub phases: [PhaseCost; 4],
+    /// Every call, whatever its phase.
+    pub all: PhaseCost,
     pub hash: u64,
     pub samples: u32,
 }
@@ -219,11 +221,24 @@ pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: 
         x = next;
         r.samples += 1;
     }
+    let mut every = [0u32; PROBE_SAMPLES];
+    let mut n = 0;
     for (p, c) in r.phases.iter_mut().zip(costs.iter_mut()) {
         let v = &mut c[..p.calls as usize];
+        for (e, x) in every[n..].iter_mut().zip(v.iter()) {
+            *e = *x;
+        }
+        n += v.len();
         v.sort_unstable();
         p.median = v.get(v.len() / 2).copied().unwrap_or(0);
     }
+    let v = &mut every[..n];
+    v.sort_unstable();
+    r.all = PhaseCost {
+        calls: n as u32,
+        max: v.last().copied().unwrap_or(0),
+        median: v.get(n / 2).copied().unwrap_or(0),
+    };
     if let Some(b) = ctl.beta_hat() {
         fnv(&mut r.hash, &b.to_f64().to_bits().to_le_bytes());
     }
