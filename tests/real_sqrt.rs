@@ -1,17 +1,22 @@
-//! The core's inline f32 square root (`Real::root`, used by the
-//! identification certificate) is correctly rounded: bit-identical to the
-//! IEEE 754 `sqrt` of the host (`f32::sqrt`, SSE `sqrtss` on x86-64).
-use ddfl::core_ctl::Real;
+//! The core's f32 square roots are correctly rounded: bit-identical to the
+//! IEEE 754 `sqrt` of the host (`f32::sqrt`, SSE `sqrtss` on x86-64). Both
+//! are checked: `Real::root` as the host builds it (libm's `sqrtf`, the
+//! hardware instruction) and the inline integer root that a Cortex-M4F
+//! build without the `vsqrt` feature runs (`sqrt_f32_integer`, used by the
+//! identification certificate and the robust mode's standard error).
+use ddfl::core_ctl::{sqrt_f32_integer, Real};
 
 fn check(bits: u32) {
     let x = f32::from_bits(bits);
-    let (ours, ieee) = (x.root(), x.sqrt());
-    assert!(
-        ours.to_bits() == ieee.to_bits() || (ours.is_nan() && ieee.is_nan()),
-        "sqrt({x:e}) [{bits:#010x}]: {ours:e} [{:#010x}] against {ieee:e} [{:#010x}]",
-        ours.to_bits(),
-        ieee.to_bits()
-    );
+    let ieee = x.sqrt();
+    for (name, ours) in [("integer", sqrt_f32_integer(x)), ("Real::root", x.root())] {
+        assert!(
+            ours.to_bits() == ieee.to_bits() || (ours.is_nan() && ieee.is_nan()),
+            "{name} sqrt({x:e}) [{bits:#010x}]: {ours:e} [{:#010x}] against {ieee:e} [{:#010x}]",
+            ours.to_bits(),
+            ieee.to_bits()
+        );
+    }
 }
 
 /// Every 61st bit pattern (a prime stride: all exponents, both signs, NaNs

@@ -1,7 +1,7 @@
 //! The controller: its changing state beside the fixed [`Config`], phases (exciting → running, refused) and
 //! the per-sample entry points that firmware calls.
 
-use crate::real::all_finite;
+use crate::real::{all_finite, sum_finite};
 use crate::{
     Certificate, Config, ConfigError, ExcitationSource, Gains, Identification, Model, Observer,
     Real, Reconstruction, Reference, Refusal, SafeAction, SampleFault, Settings, Window,
@@ -464,7 +464,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             let d = o.dither;
             let z_post = o.update(om, y, p.u, d, d_next);
             let x = Observer::estimate(om, z_post);
-            if all_finite(&x) && all_finite(&[o.pre, o.w]) {
+            if sum_finite(o.pre + o.w, &x) {
                 if y.is_some() {
                     estimate = Some(Estimate::from_extended(&x));
                 }
@@ -636,12 +636,12 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     #[inline(never)]
     fn fold(&mut self, beta_hat: F) {
         if self.config.beta_prior.is_some() {
-            self.state.stage = Stage::Observing(Observer::empty());
+            self.state.stage = Stage::Observing(Observer::EMPTY);
             self.state.observer_start = Some(self.robust_start(beta_hat));
             return;
         }
         let (q, c) = law_coefficients(&self.config, beta_hat);
-        self.state.stage = Stage::Running(Reconstruction::empty());
+        self.state.stage = Stage::Running(Reconstruction::EMPTY);
         if let Stage::Running(r) = &mut self.state.stage {
             r.init(&self.config.model, beta_hat, &q, c);
             r.prepare(&self.config.model, &self.state.window);

@@ -83,6 +83,8 @@ pub use excitation::Excitation;
 pub use identification::Certificate;
 pub use law::{Gains, Reference};
 pub use model::{chain_a_bar, chain_b_bar, Model};
+#[doc(hidden)]
+pub use real::sqrt_f32_integer;
 pub use real::Real;
 pub use settings::{GainList, Mode, ReferenceList, Settings, Sign, MAX_RHO};
 pub use shapes::{shape_supported, ShapeTable, SHAPES};

@@ -102,10 +102,13 @@ pub(crate) struct Observer<F, const N: usize> {
     /// (ζ the instrument): the estimate's variance is σₑ²·P²·M.
     pub(crate) piv: F,
     pub(crate) m: F,
-    /// s = ∂ẑ⁻/∂ζ, and the instrument's (the same recursion on the
-    /// dither's noise-free response).
-    pub(crate) s: [F; N],
-    pub(crate) sd: [F; N],
+    /// The sensitivities, row i = (∂ẑ⁻_i/∂ζ, the instrument's: the same
+    /// recursion on the dither's noise-free response), side by side so
+    /// that one pass over Φ steps both.
+    pub(crate) s: [[F; 2]; N],
+    /// Φ's first column: Φ = Ã·(I − L·e₀ᵀ) differs from Ã only there
+    /// (Φ_i0 = Ã_i0 − (Ã·L)_i); set with the gain.
+    pub(crate) phi0: [F; N],
     /// The noise-free closed-loop response to the dither (scaled ξ; the
     /// last entry stays 0).
     pub(crate) zd: [F; N],
@@ -137,6 +140,8 @@ pub(crate) struct Observer<F, const N: usize> {
 /// Settings-only quantities of the observer (computed at construction).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct ObserverModel<F, const N: usize> {
+    /// e₀ = (1, 0, …): Ã's first column, Φ's after a prediction only.
+    pub(crate) e0: [F; N],
     /// 1/T^i and T^i.
     pub(crate) inv_t_pow: [F; N],
     pub(crate) t_pow: [F; N],
@@ -152,6 +157,14 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     pub(crate) lambda: F,
     pub(crate) one_minus_lambda: F,
     pub(crate) inv_lambda: F,
+    /// sign·(1 − SLEW) and sign·(1 + SLEW): the law's β may move by SLEW
+    /// relative per sample.
+    pub(crate) slew_down: F,
+    pub(crate) slew_up: F,
+    /// sign/T^ρ: β times the declared sign per ζ.
+    pub(crate) sign_inv_t_rho: F,
+    /// 1/T^{2ρ}: the variance of β per variance of ζ.
+    pub(crate) inv_t_rho2: F,
     /// ε·λ: the IV step's smallest usable denominator.
     pub(crate) den_floor: F,
     /// The relative standard error of β̂ below which the dither shrinks.
@@ -191,7 +204,17 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
         let lambda = 1.0 - t / st.forgetting_time.to_f64();
         let y_res = st.y_resolution.to_f64();
         let explore = libm::round(st.exploration_time.to_f64() / t);
+        let sign = if st.beta_sign == Some(crate::Sign::Negative) {
+            -F::one()
+        } else {
+            F::one()
+        };
+        let mut e0 = [F::zero(); N];
+        if let Some(first) = e0.first_mut() {
+            *first = F::one();
+        }
         Self {
+            e0,
             inv_t_pow,
             t_pow,
             k_z,
@@ -202,16 +225,16 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             one_minus_lambda: F::from_f64(1.0 - lambda),
             inv_lambda: F::from_f64(1.0 / lambda),
             den_floor: F::epsilon() * F::from_f64(lambda),
+            inv_t_rho2: F::from_f64(libm::pow(t, -2.0 * rho as f64)),
+            sign_inv_t_rho: inv_t_pow[N - 1] * sign,
+            slew_down: (F::one() - F::from_f64(SLEW)) * sign,
+            slew_up: (F::one() + F::from_f64(SLEW)) * sign,
             beta_accuracy: st.beta_accuracy,
             exploration_samples: explore.clamp(0.0, 65_535.0) as u16,
             beta_min: st.beta_min,
             beta_max,
             beta_center: F::from_f64(libm::sqrt(st.beta_min.to_f64() * beta_max.to_f64())),
-            sign: if st.beta_sign == Some(crate::Sign::Negative) {
-                -F::one()
-            } else {
-                F::one()
-            },
+            sign,
         }
     }
 
@@ -288,6 +311,37 @@ fn chain_step<F: Real, const N: usize>(z: &[F; N], v: F) -> [F; N] {
     next
 }
 
+/// s ← Φ·s + g·v for the two sensitivity columns, Φ = Ã with its first
+/// column replaced by `col0`. The columns are written out (each Φ entry
+/// used twice): an iterator over the pair made the Cortex-M4F's running
+/// step about 100 thumb instructions longer (scripts/target.sh).
+#[inline(always)]
+fn sensitivity_step<F: Real, const N: usize>(
+    s: &[[F; 2]; N],
+    col0: &[F; N],
+    v: [F; 2],
+) -> [[F; 2]; N] {
+    let mut next = [[F::zero(); 2]; N];
+    for i in 0..N {
+        // The last row has g = 0: −0 + x folds to x (0·v would not).
+        let (mut a, mut b) = if i + 1 < N {
+            let gi = g::<F>(N - 1, i);
+            (gi * v[0], gi * v[1])
+        } else {
+            (-F::zero(), -F::zero())
+        };
+        a = a + col0[i] * s[0][0];
+        b = b + col0[i] * s[0][1];
+        for k in i.max(1)..N {
+            let aik = a_tilde::<F>(i, k);
+            a = a + aik * s[k][0];
+            b = b + aik * s[k][1];
+        }
+        next[i] = [a, b];
+    }
+    next
+}
+
 /// Where the filter starts: β̂ and its variance (from the window's
 /// certificate), and the window's residual variance.
 #[derive(Clone, Copy, Debug)]
@@ -299,10 +353,12 @@ pub(crate) struct Start<F> {
 
 impl<F: Real, const N: usize> Observer<F, N> {
     /// An observer with every value zero (not yet started; see
-    /// [`Self::init`]). All zero bits, so that storing it is a memset in
-    /// place rather than a copy through the stack.
-    pub(crate) fn empty() -> Self {
-        let z = F::zero();
+    /// [`Self::init`]). A constant of all zero bits, so that storing it is
+    /// a memset in place rather than a value built on the stack and copied
+    /// (which a function returning it became at opt-level "s" once the
+    /// struct grew: 312 B of stack at the hand-over, f32 ρ = 2).
+    pub(crate) const EMPTY: Self = {
+        let z = F::ZERO;
         Self {
             z: [z; N],
             gain: [z; N],
@@ -314,8 +370,8 @@ impl<F: Real, const N: usize> Observer<F, N> {
             zeta_f: z,
             piv: z,
             m: z,
-            s: [z; N],
-            sd: [z; N],
+            s: [[z; 2]; N],
+            phi0: [z; N],
             zd: [z; N],
             e2: z,
             e2_fast: z,
@@ -331,7 +387,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             w: z,
             q_l: z,
         }
-    }
+    };
 
     /// Starts the observer, in place, at the hand-over sample k: the
     /// estimate of the paper's backward-observability reconstruction on the
@@ -362,8 +418,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.steps = 0;
         self.frozen = false;
         self.m = z;
-        self.s = [z; N];
-        self.sd = [z; N];
+        self.s = [[z; 2]; N];
         self.zd = [z; N];
         self.seen = 0;
         self.dither = z;
@@ -472,11 +527,13 @@ impl<F: Real, const N: usize> Observer<F, N> {
         d_next: F,
     ) -> [F; N] {
         let corrected = y.is_some();
+        // ẑ(k) after the correction, kept in a local until the prediction.
+        let mut z_post = self.z;
         if let Some(y) = y {
-            let e = y - self.z[0];
+            let e = y - z_post[0];
             self.iv_step(om, e);
-            for i in 0..N {
-                self.z[i] = self.z[i] + self.gain[i] * e;
+            for (zi, li) in z_post.iter_mut().zip(self.gain.iter()) {
+                *zi = *zi + *li * e;
             }
             if !self.frozen {
                 let p0 = self.p[0];
@@ -487,10 +544,9 @@ impl<F: Real, const N: usize> Observer<F, N> {
                 }
             }
         }
-        let z_post = self.z;
         self.accept(om);
         self.sensitivities(om, u, d, corrected);
-        self.z = chain_step(&self.z, self.zeta_f * u);
+        self.z = chain_step(&z_post, self.zeta_f * u);
         if self.seen == om.exploration_samples && corrected {
             // The end of exploration: σ² from the innovations (Mehra),
             // now that β̂ is in force; the recursion converges again.
@@ -525,7 +581,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
     /// s₀, instrument ζ = s_d,₀, pseudo-target e + ψ·ζ_f.
     #[inline(always)]
     fn iv_step(&mut self, om: &ObserverModel<F, N>, e: F) {
-        let (psi, inst, lambda) = (self.s[0], self.sd[0], om.lambda);
+        let ([psi, inst], lambda) = (self.s[0], om.lambda);
         let e_sq = e * e;
         self.e2 = lambda * self.e2 + om.one_minus_lambda * e_sq;
         if self.seen <= om.exploration_samples {
@@ -537,7 +593,9 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let den = lambda + psi * pz;
         // A vanishing or non-finite denominator (no information, or an
         // overflow) skips the step; P is kept as it was.
-        if !(den.fabs() > om.den_floor && den.is_finite()) {
+        // (|den| ≤ MAX: finite, one comparison on the |den| at hand.)
+        let den_abs = den.fabs();
+        if !(den_abs > om.den_floor && den_abs <= F::max_value()) {
             return;
         }
         let inv = F::one() / den;
@@ -551,21 +609,23 @@ impl<F: Real, const N: usize> Observer<F, N> {
     /// the upper confidence bound, both bumpless; the dither's amplitude.
     #[inline(always)]
     fn accept(&mut self, om: &ObserverModel<F, N>) {
-        let zeta = self.zeta * om.sign;
+        let zeta = self.zeta;
         // σₑ²·(P²·M + P·(1 − λ)): the IV variance, plus the prior's share
         // (which dominates before the instruments carry information).
         let var = self.e2 * (self.piv * self.piv * self.m + self.piv.fabs() * om.one_minus_lambda);
-        let beta = zeta * om.inv_t_rho();
+        // β̂ times the declared sign (|β̂| when the sign is right): in the
+        // prior, β_min > 0, only with the declared sign.
+        let beta = zeta * om.sign_inv_t_rho;
         let k2 = F::from_f64(ACCEPT_STANDARD_ERRORS * ACCEPT_STANDARD_ERRORS);
-        let certain = zeta > F::zero()
-            && zeta * zeta > k2 * var
+        let certain = zeta * zeta > k2 * var
             && beta >= om.beta_min
             && beta <= om.beta_max
             && self.seen >= MIN_IV_SAMPLES;
         // SE² = var/T^{2ρ}; √ by one Newton step from the last value.
-        let se2 = var * om.inv_t_rho() * om.inv_t_rho();
+        let se2 = var * om.inv_t_rho2;
         let s = self.se;
-        self.se = if s > F::zero() && s.is_finite() {
+        // 0 < s ≤ MAX: positive and finite, by two comparisons.
+        self.se = if s > F::zero() && s <= F::max_value() {
             (s + se2 / s) * F::from_f64(0.5)
         } else {
             se2.root()
@@ -577,8 +637,8 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let slew = F::from_f64(SLEW);
         self.zeta_f = self.zeta_f + slew * (self.zeta - self.zeta_f);
         let target = beta + F::from_f64(2.0) * self.se;
-        let b = self.beta_law * om.sign;
-        let (lo, hi) = (b * (F::one() - slew), b * (F::one() + slew));
+        // |β_law|·(1 ∓ SLEW), the sign folded into the factors.
+        let (lo, hi) = (self.beta_law * om.slew_down, self.beta_law * om.slew_up);
         let next = if target < lo {
             lo
         } else if target > hi {
@@ -586,8 +646,9 @@ impl<F: Real, const N: usize> Observer<F, N> {
         } else {
             target
         };
+        // Clamped into the prior: finite (a NaN target clamps to β_min).
         let next = om.clamp_beta(next);
-        if next.is_finite() && next != self.beta_law {
+        if next != self.beta_law {
             self.beta_law = next;
             self.inv_beta_law = F::one() / next;
         }
@@ -619,17 +680,10 @@ impl<F: Real, const N: usize> Observer<F, N> {
         }
         let ud = kd * self.inv_beta_law * om.inv_t_rho() + d;
         self.zd = chain_step(&self.zd, kd + self.zeta_f * d);
-        for (s, uu) in [(&mut self.s, u), (&mut self.sd, ud)] {
-            // (I − L·e₀ᵀ)·s, then Ã·(…) + g·u.
-            let mut v = *s;
-            if corrected {
-                let s0 = v[0];
-                for (vi, li) in v.iter_mut().zip(self.gain.iter()) {
-                    *vi = *vi - *li * s0;
-                }
-            }
-            *s = chain_step(&v, uu);
-        }
+        // s ← Φ·s + g·(u, u_d), both columns in one pass; Φ = Ã·(I − L·e₀ᵀ)
+        // after a correction, Ã after a prediction only (first column e₀).
+        let col0 = if corrected { &self.phi0 } else { &om.e0 };
+        self.s = sensitivity_step(&self.s, col0, [u, ud]);
     }
 
     /// P ← Ã·P·Ãᵀ + Q̃.
@@ -658,7 +712,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         }
     }
 
-    /// L = P⁻:,₀/(P⁻₀₀ + r), and q_z·L.
+    /// L = P⁻:,₀/(P⁻₀₀ + r), q_z·L and Φ's first column Ã_i0 − (Ã·L)_i.
     #[inline(always)]
     fn update_gain(&mut self) {
         let inv = F::one() / (self.p[0][0] + self.r);
@@ -668,6 +722,13 @@ impl<F: Real, const N: usize> Observer<F, N> {
             q_l = q_l + self.q_z[i] * self.gain[i];
         }
         self.q_l = q_l;
+        for i in 0..N {
+            let mut al = F::zero();
+            for k in i..N {
+                al = al + a_tilde::<F>(i, k) * self.gain[k];
+            }
+            self.phi0[i] = a_tilde::<F>(i, 0) - al;
+        }
     }
 
     /// pre = (q_z·z + c)/β_law + dither, w = q_z·L/β_law.

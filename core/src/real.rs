@@ -9,6 +9,8 @@
 pub trait Real:
     num_traits::Float + Default + core::fmt::Debug + core::fmt::Display + Send + Sync + 'static
 {
+    /// 0, as a constant (for constant initializers).
+    const ZERO: Self;
     /// Rounds an `f64` to this type (nearest).
     fn from_f64(x: f64) -> Self;
     /// Widens to `f64` (exact).
@@ -63,9 +65,12 @@ const INV_FACTORIAL_F32: [f32; 17] = {
 /// thumbv7em at opt-level "s" it grew the step's code to 8.9 KB and its
 /// stack to 368 B (`scripts/instructions.sh` and `scripts/footprint.sh` on
 /// that variant, which was not kept). This 32-bit loop keeps both small.
-#[cfg(not(all(feature = "vsqrt", target_arch = "arm", target_abi = "eabihf")))]
+///
+/// Public (hidden) so that the host tests check the code the firmware runs:
+/// on hosts `Real::root` uses the hardware instruction instead.
+#[doc(hidden)]
 #[inline(always)]
-fn sqrt_f32(x: f32) -> f32 {
+pub fn sqrt_f32_integer(x: f32) -> f32 {
     let bits = x.to_bits();
     if bits & 0x7f80_0000 == 0x7f80_0000 {
         // NaN → NaN, +∞ → +∞, −∞ → NaN.
@@ -151,7 +156,37 @@ fn sqrt_f32(x: f32) -> f32 {
     f32::from_bits(r)
 }
 
+/// √x of an `f32`: the integer root where no instruction does it.
+#[cfg(not(any(
+    all(feature = "vsqrt", target_arch = "arm", target_abi = "eabihf"),
+    target_feature = "sse2",
+    all(target_arch = "aarch64", target_feature = "neon")
+)))]
+#[inline(always)]
+fn sqrt_f32(x: f32) -> f32 {
+    sqrt_f32_integer(x)
+}
+
+/// √x by libm's `sqrtf` where that is one hardware instruction (x86 and
+/// x86-64 with SSE2: SQRTSS; AArch64 with NEON: FSQRT), as `f64` uses
+/// libm's `sqrt` everywhere. Correctly rounded like the integer root, so
+/// the results are the same bits (scripts/target.sh compares the host's
+/// run with the Cortex-M4F's); the host then measures the controller's own
+/// cost rather than the integer root's, which it would run in no firmware.
+#[cfg(all(
+    not(all(feature = "vsqrt", target_arch = "arm", target_abi = "eabihf")),
+    any(
+        target_feature = "sse2",
+        all(target_arch = "aarch64", target_feature = "neon")
+    )
+))]
+#[inline(always)]
+fn sqrt_f32(x: f32) -> f32 {
+    libm::sqrtf(x)
+}
+
 impl Real for f32 {
+    const ZERO: Self = 0.0;
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
         x as f32
@@ -179,6 +214,7 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
+    const ZERO: Self = 0.0;
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
         x
@@ -214,4 +250,20 @@ impl Real for f64 {
 #[allow(clippy::eq_op)] // x − x is the point: +0 for finite x, NaN otherwise.
 pub(crate) fn all_finite<F: Real>(v: &[F]) -> bool {
     v.iter().fold(F::zero(), |acc, &x| acc + (x - x)) == F::zero()
+}
+
+/// Whether `init` plus the sum of the entries of `v` is finite: true when
+/// `init` and every entry are finite and the sum does not overflow (a sum
+/// beyond the largest finite value counts as not finite). One addition per
+/// entry, one subtraction and one comparison: cheaper than [`all_finite`]
+/// where a value near the overflow threshold is a fault anyway. A plain
+/// loop (an iterator adapter's `fold` is not inlined at opt-level "s").
+#[inline(always)]
+#[allow(clippy::eq_op)] // s − s is the point: +0 for finite s, NaN otherwise.
+pub(crate) fn sum_finite<F: Real>(init: F, v: &[F]) -> bool {
+    let mut s = init;
+    for x in v {
+        s = s + *x;
+    }
+    s - s == F::zero()
 }
