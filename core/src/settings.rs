@@ -149,7 +149,10 @@ pub struct Settings<F> {
     /// Robust mode: intensity q of the random walk that the Kalman filter
     /// assumes for α (E\[(α(t+h) − α(t))²\] = q·h, in (units of α)²/s;
     /// `> 0`). Larger tracks a faster-changing α at a higher noise gain.
-    /// Default 3.
+    /// Default 4: on the paper's plant it balances the band against the
+    /// chatter so that every target of the noise study holds with a margin
+    /// (README, "Measurement noise: robust mode"; 3 left the 12-bit ADC's
+    /// band at ADRC's, 5 raises the chatter at σ = 1e-3 above ADRC's).
     #[cfg_attr(feature = "serde", serde(default = "default_alpha_drift"))]
     pub alpha_drift: F,
     /// Robust mode: the memory of the closed-loop estimator of β, in
@@ -173,7 +176,7 @@ pub struct Settings<F> {
     pub beta_accuracy: F,
     /// Robust mode: seconds of closed-loop operation with the full dither
     /// (`≥ 0`; counted up to 65,535 samples); afterwards the dither drops to
-    /// a tenth, so that the identification's excitation costs little in
+    /// a hundredth, so that the identification's excitation costs little in
     /// steady state. Default 15 s.
     #[cfg_attr(feature = "serde", serde(default = "default_exploration_time"))]
     pub exploration_time: F,
@@ -223,7 +226,7 @@ fn default_max_error_bound<F: Real>() -> F {
     F::from_f64(0.05)
 }
 fn default_alpha_drift<F: Real>() -> F {
-    F::from_f64(3.0)
+    F::from_f64(4.0)
 }
 fn default_forgetting_time<F: Real>() -> F {
     F::from_f64(60.0)
