@@ -103,6 +103,23 @@ enum Stage<F, const N: usize, const M: usize> {
     Refused(Refusal),
 }
 
+impl<F: Real, const N: usize, const M: usize> Stage<F, N, M> {
+    /// `*stage = Observing(Observer::EMPTY)`, out of line. Alone in its
+    /// function the constant is a memset in place at opt-level 3 and "s";
+    /// inside `fold` at opt-level 3 LLVM built it on the stack and copied it
+    /// (scripts/target.sh: painted stack at the f32 ρ = 3 hand-over 588 B
+    /// instead of 376 B), and a function returning the value was built on
+    /// the stack at "s" (scripts/footprint.sh: 312 B at the f32 ρ = 2
+    /// hand-over, over the 256 B target). Paper mode's
+    /// `Reconstruction::empty()` stays a function inside `fold`, where both
+    /// opt-levels store it in place. For N = 4 at "s" the value still goes
+    /// through this function's stack (272 B).
+    #[inline(never)]
+    fn enter_observing(stage: &mut Self) {
+        *stage = Stage::Observing(Observer::EMPTY);
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Pending<F> {
     y: Option<F>,
@@ -636,12 +653,12 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     #[inline(never)]
     fn fold(&mut self, beta_hat: F) {
         if self.config.beta_prior.is_some() {
-            self.state.stage = Stage::Observing(Observer::EMPTY);
+            Stage::enter_observing(&mut self.state.stage);
             self.state.observer_start = Some(self.robust_start(beta_hat));
             return;
         }
         let (q, c) = law_coefficients(&self.config, beta_hat);
-        self.state.stage = Stage::Running(Reconstruction::EMPTY);
+        self.state.stage = Stage::Running(Reconstruction::empty());
         if let Stage::Running(r) = &mut self.state.stage {
             r.init(&self.config.model, beta_hat, &q, c);
             r.prepare(&self.config.model, &self.state.window);

@@ -353,10 +353,8 @@ pub(crate) struct Start<F> {
 
 impl<F: Real, const N: usize> Observer<F, N> {
     /// An observer with every value zero (not yet started; see
-    /// [`Self::init`]). A constant of all zero bits, so that storing it is
-    /// a memset in place rather than a value built on the stack and copied
-    /// (which a function returning it became at opt-level "s" once the
-    /// struct grew: 312 B of stack at the hand-over, f32 ρ = 2).
+    /// [`Self::init`]): a constant of all zero bits, stored by
+    /// `Stage::enter_observing` (which says why it is a constant).
     pub(crate) const EMPTY: Self = {
         let z = F::ZERO;
         Self {

@@ -104,10 +104,8 @@ pub(crate) struct Reconstruction<F, const N: usize, const M: usize> {
 
 impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
     /// An unfolded estimator (all zeros, not ready); see [`Self::init`].
-    /// A constant, so that storing it is a memset in place (as
-    /// `Observer::EMPTY`).
-    pub(crate) const EMPTY: Self = {
-        let z = F::ZERO;
+    pub(crate) fn empty() -> Self {
+        let z = F::zero();
         Self {
             beta_hat: z,
             g: [[z; M]; N],
@@ -122,7 +120,7 @@ impl<F: Real, const N: usize, const M: usize> Reconstruction<F, N, M> {
             pre_u: z,
             ready: false,
         }
-    };
+    }
 
     /// Folds β̂ into the estimator and the law `q·x̄̂ + c` (`q` over the
     /// extended state, `c` constant), in place. Cost O(N·M), at hand-over.
