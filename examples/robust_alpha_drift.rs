@@ -11,8 +11,7 @@
 //! on the same seeds: how far the 20-seed medians move with the seeds.
 //!
 //! `cargo run --release --example robust_alpha_drift`
-use ddfl::sim::metrics::median;
-use ddfl::sim::noise_study::{run, scenario, Contender, Sensor, SEEDS};
+use ddfl::sim::noise_study::{median_all as median, run, scenario, Contender, Sensor, SEEDS};
 
 const SENSORS: [Sensor; 4] = [
     Sensor::Noise(1e-4),

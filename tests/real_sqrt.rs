@@ -42,12 +42,20 @@ fn f32_root_is_correctly_rounded() {
     }
 }
 
-/// All 2^32 patterns (about two minutes in release; CI runs it):
-/// `cargo test --release --test real_sqrt -- --ignored`.
+/// All 2^32 patterns of the integer root, the one a Cortex-M build without
+/// `vsqrt` runs (about two minutes in release; CI runs it):
+/// `cargo test --release --test real_sqrt -- --ignored`. (`Real::root` on
+/// the host is the instruction `f32::sqrt` compiles to; the sampled test
+/// above checks it.)
 #[test]
 #[ignore]
 fn f32_root_is_correctly_rounded_exhaustive() {
     for bits in 0..=u32::MAX {
-        check(bits);
+        let x = f32::from_bits(bits);
+        let (ours, ieee) = (sqrt_f32_integer(x), x.sqrt());
+        assert!(
+            ours.to_bits() == ieee.to_bits() || (ours.is_nan() && ieee.is_nan()),
+            "integer sqrt({x:e}) [{bits:#010x}]: {ours:e} against {ieee:e}"
+        );
     }
 }

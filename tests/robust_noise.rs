@@ -7,18 +7,27 @@
 //! the dither and the noise; a run's safety (divergence, the law's sign)
 //! is a per-run event that the 20-seed study shows at rate 0, so any
 //! occurrence in 8 seeds fails. β̂'s relative error at 30 s has, over 20
-//! seeds, the median 0.44 % (σ = 1e-4) and 0.90 % (σ = 1e-3) and the 95th
-//! percentile 2.1 % and 4.0 %: the 8-seed median is asserted against the
+//! seeds (case 2), the median 0.71 % (σ = 1e-4) and 1.23 % (σ = 1e-3) and
+//! the 95th percentile 1.7 % and 3.7 %: the 8-seed median is asserted against the
 //! issue's targets (1 % and 3 %) and every run against 10 %. Band and
 //! chatter are compared with ADRC given the true b0 on the same seeds
 //! with a 25 % margin for the 8-seed medians (the 20-seed ratios are at
-//! most 0.97 for the band and 0.89 for the chatter). At σ = 1e-2 no window
+//! most 0.95 for the band and 0.97 for the chatter). At σ = 1e-2 no window
 //! fixes β (every one is refused) and the loop starts from the prior: the
 //! safety events are asserted as above (the 20-seed study: 0 of 20 in
 //! every cell; 10 of 20 diverged in case 1 when the filter started from
 //! the window's β̂ clamped into the whole prior), and band and chatter
-//! against ADRC as above (20-seed ratios 0.95 and 0.17).
-use ddfl::sim::noise_study::{cell, Cell, Contender, Sensor};
+//! against ADRC as above (20-seed ratios 0.93 and 0.19).
+//!
+//! With 20 % of the samples missed at random from t = 5 s (each a
+//! prediction step of the filter), case 1: no run may diverge (7 of 20 did
+//! at σ = 0 while the gain stayed frozen through a miss), and the band's
+//! 8-seed median may grow by at most 2× over the same seeds without misses
+//! for σ ≥ 1e-4 (20 seeds: 1.46, 1.15, 1.00 ×) and 3× at σ = 0 (20 seeds:
+//! 2.66 ×, over the 2 ×; README, "Measurement noise: robust mode").
+use ddfl::sim::metrics::median;
+use ddfl::sim::noise_study::{cell, scenario, Cell, Contender, Sensor};
+use ddfl::sim::sampled_loop::Injection;
 
 const SEEDS: u64 = 8;
 
@@ -105,4 +114,38 @@ fn robust_mode_is_safe_at_sigma_1e_2_from_the_prior() {
     );
     assert!(robust.band <= 1.25 * best_band, "{robust:?}");
     assert!(robust.chatter <= 1.25 * a20.chatter, "{robust:?}");
+}
+
+#[test]
+fn robust_mode_is_safe_with_20_percent_of_samples_missed() {
+    for (sigma, bound) in [(0.0, 3.0), (1e-4, 2.0), (1e-3, 2.0), (1e-2, 2.0)] {
+        for who in [Contender::Robust, Contender::RobustF32] {
+            let (mut nominal, mut dropped) = (Vec::new(), Vec::new());
+            for seed in 1..=SEEDS {
+                let s = scenario(1, who, Sensor::Noise(sigma), seed);
+                let mut d = s.clone();
+                d.simulation.injections = vec![Injection::Drop {
+                    start: 5.0,
+                    probability: 0.2,
+                }];
+                let m0 = s.run_ddfl().expect("valid scenario").metrics;
+                let m1 = d.run_ddfl().expect("valid scenario").metrics;
+                assert!(
+                    !m0.diverged && !m1.diverged,
+                    "{who:?} σ {sigma:e} seed {seed}"
+                );
+                nominal.push(m0.xi_norm_max_last_third);
+                dropped.push(m1.xi_norm_max_last_third);
+            }
+            let (b0, b1) = (median(nominal), median(dropped));
+            eprintln!(
+                "{who:?} σ {sigma:e}: band {b0:.3e}, with 20 % missed {b1:.3e} ({:.2} ×)",
+                b1 / b0
+            );
+            assert!(
+                b1 <= bound * b0,
+                "{who:?} σ {sigma:e}: {b1:e} > {bound} × {b0:e}"
+            );
+        }
+    }
 }

@@ -165,6 +165,8 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     pub(crate) sign_inv_t_rho: F,
     /// 1/T^{2ρ}: the variance of β per variance of ζ.
     pub(crate) inv_t_rho2: F,
+    /// √ε: the relative change of the gain at which it counts as settled.
+    pub(crate) gain_tolerance: F,
     /// ε·λ: the IV step's smallest usable denominator.
     pub(crate) den_floor: F,
     /// The relative standard error of β̂ below which the dither shrinks.
@@ -225,6 +227,7 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             one_minus_lambda: F::from_f64(1.0 - lambda),
             inv_lambda: F::from_f64(1.0 / lambda),
             den_floor: F::epsilon() * F::from_f64(lambda),
+            gain_tolerance: F::epsilon().root(),
             inv_t_rho2: F::from_f64(libm::pow(t, -2.0 * rho as f64)),
             sign_inv_t_rho: inv_t_pow[N - 1] * sign,
             slew_down: (F::one() - F::from_f64(SLEW)) * sign,
@@ -541,11 +544,20 @@ impl<F: Real, const N: usize> Observer<F, N> {
                     }
                 }
             }
+        } else if self.frozen {
+            // A missed or rejected sample: the steady-state gain is the
+            // one for a one-step prediction, too large after a longer one
+            // (with a near-deadbeat gain at σ ≈ 0, 20 % of samples missed
+            // diverged in 7 of 20 runs). The covariance grows by this
+            // prediction step, and the recursion runs until the gain has
+            // settled again.
+            self.frozen = false;
+            self.steps = 0;
         }
         self.accept(om);
         self.sensitivities(om, u, d, corrected);
         self.z = chain_step(&z_post, self.zeta_f * u);
-        if self.seen == om.exploration_samples && corrected {
+        if corrected && self.seen == om.exploration_samples {
             // The end of exploration: σ² from the innovations (Mehra),
             // now that β̂ is in force; the recursion converges again.
             let r = self.e2_fast / om.unit - self.p[0][0];
@@ -561,7 +573,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             let old = self.gain;
             self.update_gain();
             self.steps = self.steps.saturating_add(1);
-            let tol = F::epsilon().root();
+            let tol = om.gain_tolerance;
             let settled = old
                 .iter()
                 .zip(self.gain.iter())

@@ -14,7 +14,7 @@ use crate::metrics::{median, Metrics};
 
 /// The median over all runs, a diverged run (non-finite value) counting
 /// as +∞ — so the median is ∞ when half of the runs or more diverged.
-fn median_all(mut v: Vec<f64>) -> f64 {
+pub fn median_all(mut v: Vec<f64>) -> f64 {
     for x in v.iter_mut() {
         if !x.is_finite() {
             *x = f64::INFINITY;
