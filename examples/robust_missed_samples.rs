@@ -7,8 +7,9 @@
 //! mode".
 //!
 //! `cargo run --release --example robust_missed_samples`
-use ddfl::sim::noise_study::{median_all as median, scenario, Contender, Sensor, SEEDS};
-use ddfl::sim::sampled_loop::Injection;
+use ddfl::sim::noise_study::{
+    median_all as median, scenario, scenario_with_misses, Contender, Sensor, SEEDS,
+};
 
 fn main() {
     println!("| σ | controller | band, no misses | band, 20 % missed | ratio | diverged (no misses, missed) |");
@@ -18,11 +19,7 @@ fn main() {
             let (mut nominal, mut dropped, mut div0, mut div1) = (Vec::new(), Vec::new(), 0, 0);
             for seed in 1..=SEEDS {
                 let s = scenario(1, who, Sensor::Noise(sigma), seed);
-                let mut d = s.clone();
-                d.simulation.injections = vec![Injection::Drop {
-                    start: 5.0,
-                    probability: 0.2,
-                }];
+                let d = scenario_with_misses(1, who, Sensor::Noise(sigma), seed, 0.2);
                 let band = |m: ddfl::sim::metrics::Metrics, n: &mut usize| {
                     if m.diverged {
                         *n += 1;

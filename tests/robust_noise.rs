@@ -26,8 +26,7 @@
 //! for σ ≥ 1e-4 (20 seeds: 1.46, 1.15, 1.00 ×) and 3× at σ = 0 (20 seeds:
 //! 2.66 ×, over the 2 ×; README, "Measurement noise: robust mode").
 use ddfl::sim::metrics::median;
-use ddfl::sim::noise_study::{cell, scenario, Cell, Contender, Sensor};
-use ddfl::sim::sampled_loop::Injection;
+use ddfl::sim::noise_study::{cell, scenario, scenario_with_misses, Cell, Contender, Sensor};
 
 const SEEDS: u64 = 8;
 
@@ -123,11 +122,7 @@ fn robust_mode_is_safe_with_20_percent_of_samples_missed() {
             let (mut nominal, mut dropped) = (Vec::new(), Vec::new());
             for seed in 1..=SEEDS {
                 let s = scenario(1, who, Sensor::Noise(sigma), seed);
-                let mut d = s.clone();
-                d.simulation.injections = vec![Injection::Drop {
-                    start: 5.0,
-                    probability: 0.2,
-                }];
+                let d = scenario_with_misses(1, who, Sensor::Noise(sigma), seed, 0.2);
                 let m0 = s.run_ddfl().expect("valid scenario").metrics;
                 let m1 = d.run_ddfl().expect("valid scenario").metrics;
                 assert!(

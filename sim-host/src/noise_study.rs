@@ -147,6 +147,28 @@ pub fn scenario(case: u8, who: Contender, sensor: Sensor, seed: u64) -> Scenario
     s
 }
 
+/// When missed samples start in [`scenario_with_misses`] (s).
+pub const MISSES_START: f64 = 5.0;
+
+/// [`scenario`] with each sample from [`MISSES_START`] on missed with
+/// `probability` (reported to the controller as missed): robust mode's
+/// missed-sample check (`examples/robust_missed_samples.rs`,
+/// `tests/robust_noise.rs`).
+pub fn scenario_with_misses(
+    case: u8,
+    who: Contender,
+    sensor: Sensor,
+    seed: u64,
+    probability: f64,
+) -> Scenario {
+    let mut s = scenario(case, who, sensor, seed);
+    s.simulation.injections = vec![crate::sampled_loop::Injection::Drop {
+        start: MISSES_START,
+        probability,
+    }];
+    s
+}
+
 /// One run's metrics.
 pub fn run(case: u8, who: Contender, sensor: Sensor, seed: u64) -> Metrics {
     let s = scenario(case, who, sensor, seed);
