@@ -6,17 +6,23 @@
 //! identification certificate and the robust mode's standard error).
 use ddfl::core_ctl::{sqrt_f32_integer, Real};
 
+/// `ours` (the root called `name`) of `x` equals IEEE `sqrt(x)` bit for bit,
+/// or both are NaN.
+fn assert_root(name: &str, x: f32, ours: f32) {
+    let ieee = x.sqrt();
+    assert!(
+        ours.to_bits() == ieee.to_bits() || (ours.is_nan() && ieee.is_nan()),
+        "{name} sqrt({x:e}) [{:#010x}]: {ours:e} [{:#010x}] against {ieee:e} [{:#010x}]",
+        x.to_bits(),
+        ours.to_bits(),
+        ieee.to_bits()
+    );
+}
+
 fn check(bits: u32) {
     let x = f32::from_bits(bits);
-    let ieee = x.sqrt();
-    for (name, ours) in [("integer", sqrt_f32_integer(x)), ("Real::root", x.root())] {
-        assert!(
-            ours.to_bits() == ieee.to_bits() || (ours.is_nan() && ieee.is_nan()),
-            "{name} sqrt({x:e}) [{bits:#010x}]: {ours:e} [{:#010x}] against {ieee:e} [{:#010x}]",
-            ours.to_bits(),
-            ieee.to_bits()
-        );
-    }
+    assert_root("integer", x, sqrt_f32_integer(x));
+    assert_root("Real::root", x, x.root());
 }
 
 /// Every 61st bit pattern (a prime stride: all exponents, both signs, NaNs
@@ -52,10 +58,6 @@ fn f32_root_is_correctly_rounded() {
 fn f32_root_is_correctly_rounded_exhaustive() {
     for bits in 0..=u32::MAX {
         let x = f32::from_bits(bits);
-        let (ours, ieee) = (sqrt_f32_integer(x), x.sqrt());
-        assert!(
-            ours.to_bits() == ieee.to_bits() || (ours.is_nan() && ieee.is_nan()),
-            "integer sqrt({x:e}) [{bits:#010x}]: {ours:e} against {ieee:e}"
-        );
+        assert_root("integer", x, sqrt_f32_integer(x));
     }
 }
