@@ -129,10 +129,10 @@ pub fn sqrt_f32_integer(x: f32) -> f32 {
 /// instructions (VMOV in, VSQRT.F32, VMOV out) that touch no memory and no
 /// stack and leave the condition flags alone (VSQRT sets only FPSCR's
 /// cumulative exception bits). The reason, measured (scripts/target.sh,
-/// f32 ρ = 2, m = 3): the integer root costs about 200 thumb instructions,
-/// and the thirteen of the certificate made the hand-over sample 6,211
-/// instructions; with VSQRT it is 986 (README, "On an emulated Cortex-M4F
-/// and Cortex-M7").
+/// f32 ρ = 2, m = 3): with the thirteen integer roots of the certificate
+/// the hand-over sample is 6,212 thumb instructions (size build, opt-level
+/// "s"); with VSQRT, in the speed build (opt-level 3), it is 990 (README,
+/// "On an emulated Cortex-M4F and Cortex-M7", keeps the current figures).
 #[cfg(all(feature = "vsqrt", target_arch = "arm", target_abi = "eabihf"))]
 #[allow(unsafe_code)]
 #[inline(always)]
