@@ -3,45 +3,70 @@
 //! the samples missed at random from t = 5 s on (`step_missed`: the filter
 //! makes a prediction step and the law runs on the prediction), against the
 //! same runs without misses; paper mode beside it. The issue's target: the
-//! band stays within 2× the nominal. README, "Measurement noise: robust
+//! band stays within 2× the nominal. A second table repeats robust mode at
+//! σ = 0 with other `alpha_drift` (q). README, "Measurement noise: robust
 //! mode".
 //!
 //! `cargo run --release --example robust_missed_samples`
 use ddfl::sim::noise_study::{
     median_all as median, scenario, scenario_with_misses, Contender, Sensor, SEEDS,
 };
+use ddfl::sim::scenario::Scenario;
+
+/// Medians over the seeds of the band without and with misses, and the
+/// diverged runs of each; `q` overrides `alpha_drift` when given.
+fn bands(who: Contender, sigma: f64, q: Option<f64>) -> (f64, f64, usize, usize) {
+    let (mut nominal, mut dropped, mut div0, mut div1) = (Vec::new(), Vec::new(), 0, 0);
+    let run = |mut s: Scenario, n: &mut usize| {
+        if let Some(q) = q {
+            s.controller.settings.alpha_drift = q;
+        }
+        let m = s.run_ddfl().expect("valid scenario").metrics;
+        if m.diverged {
+            *n += 1;
+            f64::INFINITY
+        } else {
+            m.xi_norm_max_last_third
+        }
+    };
+    for seed in 1..=SEEDS {
+        let sensor = Sensor::Noise(sigma);
+        nominal.push(run(scenario(1, who, sensor, seed), &mut div0));
+        dropped.push(run(
+            scenario_with_misses(1, who, sensor, seed, 0.2),
+            &mut div1,
+        ));
+    }
+    (median(nominal), median(dropped), div0, div1)
+}
+
+/// b1/b0, or "–" when half or more of the runs diverged (a median of ∞).
+fn ratio(b0: f64, b1: f64) -> String {
+    if b0.is_finite() && b1.is_finite() {
+        format!("{:.2}", b1 / b0)
+    } else {
+        "–".into()
+    }
+}
 
 fn main() {
     println!("| σ | controller | band, no misses | band, 20 % missed | ratio | diverged (no misses, missed) |");
     println!("|---|---|---|---|---|---|");
     for sigma in [0.0, 1e-4, 1e-3, 1e-2] {
         for who in [Contender::Paper, Contender::Robust, Contender::RobustF32] {
-            let (mut nominal, mut dropped, mut div0, mut div1) = (Vec::new(), Vec::new(), 0, 0);
-            for seed in 1..=SEEDS {
-                let s = scenario(1, who, Sensor::Noise(sigma), seed);
-                let d = scenario_with_misses(1, who, Sensor::Noise(sigma), seed, 0.2);
-                let band = |m: ddfl::sim::metrics::Metrics, n: &mut usize| {
-                    if m.diverged {
-                        *n += 1;
-                        f64::INFINITY
-                    } else {
-                        m.xi_norm_max_last_third
-                    }
-                };
-                nominal.push(band(s.run_ddfl().expect("valid").metrics, &mut div0));
-                dropped.push(band(d.run_ddfl().expect("valid").metrics, &mut div1));
-            }
-            let (b0, b1) = (median(nominal), median(dropped));
-            // Half or more of the runs diverged (a median of ∞): no ratio.
-            let ratio = if b0.is_finite() && b1.is_finite() {
-                format!("{:.2}", b1 / b0)
-            } else {
-                "–".into()
-            };
+            let (b0, b1, div0, div1) = bands(who, sigma, None);
             println!(
-                "| {sigma:e} | {} | {b0:.3e} | {b1:.3e} | {ratio} | {div0}/{SEEDS}, {div1}/{SEEDS} |",
-                who.label()
+                "| {sigma:e} | {} | {b0:.3e} | {b1:.3e} | {} | {div0}/{SEEDS}, {div1}/{SEEDS} |",
+                who.label(),
+                ratio(b0, b1)
             );
         }
+    }
+    println!();
+    println!("| q (σ = 0, robust, f64) | band, no misses | band, 20 % missed | ratio |");
+    println!("|---|---|---|---|");
+    for q in [4.0, 16.0, 64.0] {
+        let (b0, b1, _, _) = bands(Contender::Robust, 0.0, Some(q));
+        println!("| {q} | {b0:.3e} | {b1:.3e} | {} |", ratio(b0, b1));
     }
 }
