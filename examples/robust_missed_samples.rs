@@ -4,10 +4,12 @@
 //! makes a prediction step and the law runs on the prediction), against the
 //! same runs without misses; paper mode beside it. The issue's target: the
 //! band stays within 2× the nominal. A second table repeats robust mode at
-//! σ = 0 with other `alpha_drift` (q). README, "Measurement noise: robust
-//! mode".
+//! σ = 0 with other `alpha_drift` (q). With `--blocks N` a third table
+//! gives robust mode's ratio (and the diverged runs with misses) on seed
+//! blocks 21–40, 41–60, … (N − 1 blocks after the first 20 seeds). README,
+//! "Measurement noise: robust mode".
 //!
-//! `cargo run --release --example robust_missed_samples`
+//! `cargo run --release --example robust_missed_samples [-- --blocks 5]`
 use ddfl::sim::noise_study::{
     median_all as median, scenario, scenario_with_misses, Contender, Sensor, SEEDS,
 };
@@ -16,6 +18,16 @@ use ddfl::sim::scenario::Scenario;
 /// Medians over the seeds of the band without and with misses, and the
 /// diverged runs of each; `q` overrides `alpha_drift` when given.
 fn bands(who: Contender, sigma: f64, q: Option<f64>) -> (f64, f64, usize, usize) {
+    bands_on(who, sigma, q, 1..=SEEDS)
+}
+
+/// [`bands`] on the given seeds.
+fn bands_on(
+    who: Contender,
+    sigma: f64,
+    q: Option<f64>,
+    seeds: std::ops::RangeInclusive<u64>,
+) -> (f64, f64, usize, usize) {
     let (mut nominal, mut dropped, mut div0, mut div1) = (Vec::new(), Vec::new(), 0, 0);
     let run = |mut s: Scenario, n: &mut usize| {
         if let Some(q) = q {
@@ -29,7 +41,7 @@ fn bands(who: Contender, sigma: f64, q: Option<f64>) -> (f64, f64, usize, usize)
             m.xi_norm_max_last_third
         }
     };
-    for seed in 1..=SEEDS {
+    for seed in seeds {
         let sensor = Sensor::Noise(sigma);
         nominal.push(run(scenario(1, who, sensor, seed), &mut div0));
         dropped.push(run(
@@ -68,5 +80,29 @@ fn main() {
     for q in [4.0, 16.0, 64.0] {
         let (b0, b1, _, _) = bands(Contender::Robust, 0.0, Some(q));
         println!("| {q} | {b0:.3e} | {b1:.3e} | {} |", ratio(b0, b1));
+    }
+    let args: Vec<String> = std::env::args().collect();
+    let blocks = match args.iter().position(|a| a == "--blocks") {
+        Some(i) => args
+            .get(i + 1)
+            .and_then(|v| v.parse::<u64>().ok())
+            .expect("--blocks N"),
+        None => return,
+    };
+    println!();
+    print!("| σ (robust, f64) |");
+    for b in 1..blocks {
+        print!(" seeds {}–{} |", b * SEEDS + 1, (b + 1) * SEEDS);
+    }
+    println!();
+    println!("|---|{}", "---|".repeat(blocks.saturating_sub(1) as usize));
+    for sigma in [0.0, 1e-4, 1e-3, 1e-2] {
+        print!("| {sigma:e} |");
+        for b in 1..blocks {
+            let seeds = b * SEEDS + 1..=(b + 1) * SEEDS;
+            let (b0, b1, div0, div1) = bands_on(Contender::Robust, sigma, None, seeds);
+            print!(" {} ({div0}, {div1} diverged) |", ratio(b0, b1));
+        }
+        println!();
     }
 }

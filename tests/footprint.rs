@@ -3,8 +3,9 @@
 //! no storage) fits in 704 bytes. The budget was 512 bytes before robust
 //! mode; its Kalman filter (state, gain, covariance) and closed-loop
 //! instrumental-variable estimator (the sensitivities, the dither's model)
-//! take 128 more (640 measured), for any mode: the mode is a run-time
-//! setting. README, "Footprint on Cortex-M4F".
+//! brought it to 688 (`cargo run --release --example sizes`), for any mode:
+//! the mode is a run-time setting. README, "Footprint on
+//! Cortex-M4F".
 use ddfl::core_ctl::PaperController;
 
 #[test]

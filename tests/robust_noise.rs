@@ -22,9 +22,10 @@
 //! With 20 % of the samples missed at random from t = 5 s (each a
 //! prediction step of the filter), case 1: no run may diverge (7 of 20 did
 //! at σ = 0 while the gain stayed frozen through a miss), and the band's
-//! 8-seed median may grow by at most 2× over the same seeds without misses
-//! for σ ≥ 1e-4 (20 seeds: 1.46, 1.15, 1.00 ×) and 3× at σ = 0 (20 seeds:
-//! 2.66 ×, over the 2 ×; README, "Measurement noise: robust mode").
+//! 8-seed median may grow by at most the 2× over the same seeds
+//! without misses (20 seeds: 1.66, 1.22, 1.08, 1.17 × at σ = 0, 1e-4, 1e-3,
+//! 1e-2; seed blocks 21–100 at most 1.75 ×; 2.66 × at σ = 0 while a miss
+//! held α̂ constant; README, "Measurement noise: robust mode").
 use ddfl::sim::metrics::median;
 use ddfl::sim::noise_study::{cell, scenario, scenario_with_misses, Cell, Contender, Sensor};
 
@@ -117,7 +118,8 @@ fn robust_mode_is_safe_at_sigma_1e_2_from_the_prior() {
 
 #[test]
 fn robust_mode_is_safe_with_20_percent_of_samples_missed() {
-    for (sigma, bound) in [(0.0, 3.0), (1e-4, 2.0), (1e-3, 2.0), (1e-2, 2.0)] {
+    for sigma in [0.0, 1e-4, 1e-3, 1e-2] {
+        let bound = 2.0;
         for who in [Contender::Robust, Contender::RobustF32] {
             let (mut nominal, mut dropped) = (Vec::new(), Vec::new());
             for seed in 1..=SEEDS {

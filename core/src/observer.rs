@@ -24,7 +24,8 @@
 //! so at the end of the exploration time σ² is measured again from the
 //! innovations (Mehra: E e² = q·T^{2ρ+1}·(P⁻₀₀ + r)) and the recursion
 //! re-converges. A missed or rejected sample is a prediction step (no
-//! correction; the law runs on the prediction).
+//! correction; α̂ extrapolated by its recent drift, [`DRIFT_WEIGHT`]; the
+//! law runs on the prediction).
 //!
 //! **β in closed loop.** The prediction error e(k) = y(k) − ŷ⁻(k) is, to
 //! first order, ψ(k)·(ζ − ζ_f) + noise, with ψ the sensitivity of ŷ⁻ to ζ
@@ -78,6 +79,13 @@ const START_UCB: f64 = 2.0;
 /// The memory (samples) of the innovation variance that re-measures σ² at
 /// the end of the exploration time.
 const NOISE_MEMORY: f64 = 100.0;
+
+/// The weight of the newest correction in the drift of α̂ that a missed
+/// sample extrapolates (an exponential mean over about 1/`DRIFT_WEIGHT` = 4
+/// samples of L_ρ·e). Measured on case 1 with 20 % missed
+/// (`examples/robust_missed_samples.rs`): 1 (the last correction alone)
+/// leaves the noisy bands 1.4× the nominal, 0.05 the noise-free one 2.3×.
+const DRIFT_WEIGHT: f64 = 0.25;
 
 /// The IV recursion's samples before its β̂ may be accepted.
 const MIN_IV_SAMPLES: u16 = 50;
@@ -135,6 +143,10 @@ pub(crate) struct Observer<F, const N: usize> {
     pub(crate) pre: F,
     pub(crate) w: F,
     pub(crate) q_l: F,
+    /// The drift of α̂ per sample (scaled): an exponential mean of its
+    /// corrections L_ρ·e, weight [`DRIFT_WEIGHT`]. A missed sample adds it
+    /// to the prediction's α̂.
+    pub(crate) drift: F,
 }
 
 /// Settings-only quantities of the observer (computed at construction).
@@ -387,6 +399,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             pre: z,
             w: z,
             q_l: z,
+            drift: z,
         }
     };
 
@@ -508,10 +521,11 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.pre + self.w * (y - self.z[0])
     }
 
-    /// The law on the prediction alone (a missed or rejected sample).
+    /// The law on the prediction alone (a missed or rejected sample), with
+    /// α̂ extrapolated by its drift (as [`Self::update`] then predicts).
     #[inline(always)]
     pub(crate) fn law_predicted(&self) -> F {
-        self.pre
+        self.pre + self.q_z[N - 1] * self.drift * self.inv_beta_law
     }
 
     /// The update of sample k with y(k) (`None`: prediction only) and the
@@ -536,6 +550,8 @@ impl<F: Real, const N: usize> Observer<F, N> {
             for (zi, li) in z_post.iter_mut().zip(self.gain.iter()) {
                 *zi = *zi + *li * e;
             }
+            let w = F::from_f64(DRIFT_WEIGHT);
+            self.drift = self.drift + w * (self.gain[N - 1] * e - self.drift);
             if !self.frozen {
                 let p0 = self.p[0];
                 for i in 0..N {
@@ -544,13 +560,17 @@ impl<F: Real, const N: usize> Observer<F, N> {
                     }
                 }
             }
-        } else if self.frozen {
-            // A missed or rejected sample: the steady-state gain is the
-            // one for a one-step prediction, too large after a longer one
-            // (with a near-deadbeat gain at σ ≈ 0, 20 % of samples missed
-            // diverged in 7 of 20 runs). The covariance grows by this
-            // prediction step, and the recursion runs until the gain has
-            // settled again.
+        } else {
+            // A missed or rejected sample. The random walk predicts α̂
+            // constant, but α moves along the orbit: α̂ is extrapolated by
+            // its drift (without, the noise-free band with 20 % missed was
+            // 2.7× the nominal, now 1.7×).
+            z_post[N - 1] = z_post[N - 1] + self.drift;
+            // The steady-state gain is the one for a one-step prediction,
+            // too large after a longer one (with a near-deadbeat gain at
+            // σ ≈ 0, 20 % of samples missed diverged in 7 of 20 runs). The
+            // covariance grows by this prediction step, and the recursion
+            // runs until the gain has settled again.
             self.frozen = false;
             self.steps = 0;
         }
