@@ -1,16 +1,25 @@
 //! How robust mode's start depends on where the true β sits in the prior:
-//! the paper's plant (β = 2), T = 0.02, 30 s, seeds 1–20, robust mode as the
-//! noise study configures it but with other priors [β_min, β_max]. A
-//! refused window starts the filter from its β̂ clamped into
+//! the paper's plant (β = 2), T = 0.02, 30 s, robust mode as the noise
+//! study configures it but with other priors [β_min, β_max]. A refused
+//! window (every one at σ = 1e-2) starts the filter from its β̂ clamped into
 //! [β_min, √(β_min·β_max)] (up to the prior's logarithmic centre) and the
 //! law from the upper confidence bound clamped into the prior (β_max at
-//! σ = 1e-2), so the priors below put the centre at β/3…2β and β_max at
-//! 5β…40β. README, "Measurement noise: robust mode".
+//! σ = 1e-2), so the priors below put the centre at β/25…2.5β and β_max at
+//! 1.25β…50β. README, "Measurement noise: robust mode".
 //!
-//! `cargo run --release --example robust_prior_margin`
+//! `cargo run --release --example robust_prior_margin [-- --seeds N]`
+//! (seeds 1..=N, 20 by default).
 use ddfl::sim::noise_study::{scenario, Contender, Sensor};
 
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let seeds = match args.iter().position(|a| a == "--seeds") {
+        Some(i) => args
+            .get(i + 1)
+            .and_then(|v| v.parse::<u64>().ok())
+            .expect("--seeds N"),
+        None => 20,
+    };
     let priors = [
         (0.2, 20.0),
         (0.02, 20.0),
@@ -19,6 +28,10 @@ fn main() {
         (0.8, 20.0),
         (0.4, 40.0),
         (0.2, 80.0),
+        (0.5, 50.0),
+        (1.0, 100.0),
+        (0.01, 2.5),
+        (0.002, 2.5),
     ];
     println!(
         "| prior | centre / β | β_max / β | case | σ | diverged | median β̂ error (survivors) |"
@@ -27,7 +40,7 @@ fn main() {
     for (lo, hi) in priors {
         for case in [1u8, 2] {
             for sigma in [1e-3, 1e-2] {
-                let runs: Vec<(bool, f64)> = (1..=20u64)
+                let runs: Vec<(bool, f64)> = (1..=seeds)
                     .map(|seed| {
                         let mut s = scenario(case, Contender::Robust, Sensor::Noise(sigma), seed);
                         s.controller.settings.beta_min = lo;
@@ -43,7 +56,7 @@ fn main() {
                     .get(errors.len() / 2)
                     .map_or("–".to_string(), |e| format!("{:.2} %", 100.0 * e));
                 println!(
-                    "| [{lo}, {hi}] | {:.2} | {:.0} | {case} | {sigma:e} | {diverged}/20 | {median} |",
+                    "| [{lo}, {hi}] | {:.2} | {:.2} | {case} | {sigma:e} | {diverged}/{seeds} | {median} |",
                     (lo * hi).sqrt() / 2.0,
                     hi / 2.0
                 );

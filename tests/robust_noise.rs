@@ -5,8 +5,13 @@
 //!
 //! Statistical model: each seed is an independent draw of the excitation,
 //! the dither and the noise; a run's safety (divergence, the law's sign)
-//! is a per-run event that the 20-seed study shows at rate 0, so any
-//! occurrence in 8 seeds fails. β̂'s relative error at 30 s has, over 20
+//! is a per-run event. Over seeds 1–400 (`cargo run --release --example
+//! robust_safety_survey -- --seeds 400`) its rate is 0 in every cell but
+//! two: case 1 at σ = 1e-2 diverges in 16 of 400 runs (4 %) and the ADC in
+//! f32 in 1 of 400; the law's sign is never wrong. Seeds 1–8 hold none of
+//! those events, so any occurrence fails: for those two cells this is a
+//! check of the same seeds (at 4 % eight seeds are clean with probability
+//! 0.72), not a bound on the rate (README, "Beyond the study's 20 seeds"). β̂'s relative error at 30 s has, over 20
 //! seeds (case 2), the median 0.71 % (σ = 1e-4) and 1.23 % (σ = 1e-3) and
 //! the 95th percentile 1.7 % and 3.7 %: the 8-seed median is asserted against the
 //! issue's targets (1 % and 3 %) and every run against 10 %. Band and
@@ -142,6 +147,36 @@ fn robust_mode_is_safe_with_20_percent_of_samples_missed() {
             assert!(
                 b1 <= bound * b0,
                 "{who:?} σ {sigma:e}: {b1:e} > {bound} × {b0:e}"
+            );
+        }
+    }
+}
+
+/// The safety events as rates (README, "Beyond the study's 20 seeds"):
+/// seeds 1–200 of every f64 cell with a measured rate of 0 (0 of 400) must
+/// stay at 0, and case 1 at σ = 1e-2, measured at 16 of 400 (4 %), may not
+/// exceed 30 of 400 (a binomial count at p = 0.04 exceeds 30 with
+/// probability about 1e-4, so the bound fails only if the rate itself has
+/// grown, to about 7 % or more). The law's sign is never wrong.
+#[test]
+fn robust_mode_safety_rates_over_hundreds_of_seeds() {
+    use ddfl::sim::noise_study::run;
+    for case in [1u8, 2] {
+        for sigma in [0.0, 1e-4, 1e-3, 1e-2] {
+            let rate_cell = case == 1 && sigma == 1e-2;
+            let seeds = if rate_cell { 400 } else { 200 };
+            let (mut diverged, mut wrong) = (0, 0);
+            for seed in 1..=seeds {
+                let m = run(case, Contender::Robust, Sensor::Noise(sigma), seed);
+                diverged += usize::from(m.diverged);
+                wrong += usize::from(m.beta_law.is_finite() && m.beta_law * m.beta_true <= 0.0);
+            }
+            eprintln!("case {case} σ {sigma:e}: diverged {diverged}/{seeds}, wrong sign {wrong}");
+            assert_eq!(wrong, 0, "case {case} σ {sigma:e}");
+            let bound = if rate_cell { 30 } else { 0 };
+            assert!(
+                diverged <= bound,
+                "case {case} σ {sigma:e}: {diverged}/{seeds} diverged > {bound}"
             );
         }
     }

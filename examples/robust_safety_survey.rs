@@ -1,0 +1,50 @@
+//! The noise study's safety cells (robust mode, cases 1 and 2, f64 and
+//! f32, σ = 0 to 1e-2 and the 12-bit ADC in f32) over more seeds than the
+//! study's 20: the seeds whose run diverged and those whose law ran with a
+//! wrong-sign β. README, "Measurement noise: robust mode".
+//!
+//! `cargo run --release --example robust_safety_survey [-- --seeds N]`
+//! (seeds 1..=N, 100 by default).
+use ddfl::sim::noise_study::{run, Contender, Sensor, SIGMAS};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let seeds = match args.iter().position(|a| a == "--seeds") {
+        Some(i) => args
+            .get(i + 1)
+            .and_then(|v| v.parse::<u64>().ok())
+            .expect("--seeds N"),
+        None => 100,
+    };
+    println!(
+        "| case | controller | measurement | diverged | seeds diverged | wrong-sign β in the law |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for case in [1u8, 2] {
+        for who in [Contender::Robust, Contender::RobustF32] {
+            let mut sensors: Vec<Sensor> = SIGMAS.iter().map(|s| Sensor::Noise(*s)).collect();
+            if who == Contender::RobustF32 {
+                sensors.push(Sensor::Adc12);
+            }
+            for sensor in sensors {
+                let (mut diverged, mut wrong) = (Vec::new(), Vec::new());
+                for seed in 1..=seeds {
+                    let m = run(case, who, sensor, seed);
+                    if m.diverged {
+                        diverged.push(seed);
+                    }
+                    if m.beta_law.is_finite() && m.beta_law * m.beta_true <= 0.0 {
+                        wrong.push(seed);
+                    }
+                }
+                println!(
+                    "| {case} | {} | {} | {}/{seeds} | {diverged:?} | {} |",
+                    who.label(),
+                    sensor.label(),
+                    diverged.len(),
+                    wrong.len()
+                );
+            }
+        }
+    }
+}
