@@ -5,30 +5,30 @@
 //!
 //! Statistical model: each seed is an independent draw of the excitation,
 //! the dither and the noise; a run's safety (divergence, the law's sign)
-//! is a per-run event. Over seeds 1–400 (`cargo run --release --example
-//! robust_safety_survey -- --seeds 400`) its rate is 0 in every cell but
-//! two: case 1 at σ = 1e-2 diverges in 16 of 400 runs (4 %) and the ADC in
-//! f32 in 1 of 400; the law's sign is never wrong. Seeds 1–8 hold none of
-//! those events, so any occurrence fails: for those two cells this is a
-//! check of the same seeds (at 4 % eight seeds are clean with probability
-//! 0.72), not a bound on the rate (README, "Beyond the study's 20 seeds"). β̂'s relative error at 30 s has, over 20
-//! seeds (case 2), the median 0.71 % (σ = 1e-4) and 1.23 % (σ = 1e-3) and
+//! is a per-run event. Over seeds 1–1000 (`cargo run --release --example
+//! robust_safety_survey -- --seeds 1000`) it occurs in no cell but two:
+//! case 1 at σ = 1e-2 diverges in 1 run of 1000 and the 12-bit ADC in f32
+//! in 3 of 1000; the law's sign is never wrong. So any occurrence in the
+//! 8 seeds here, or in seeds 1–400 (the last test), fails: a check of those
+//! seeds, sensitive to a rate of a few % (16 of 400 before the slower
+//! acceptance; README, "Beyond the study's 20 seeds"). β̂'s relative error at 30 s has, over 20
+//! seeds (case 2), the median 0.71 % (σ = 1e-4) and 1.28 % (σ = 1e-3) and
 //! the 95th percentile 1.7 % and 3.7 %: the 8-seed median is asserted against the
 //! issue's targets (1 % and 3 %) and every run against 10 %. Band and
 //! chatter are compared with ADRC given the true b0 on the same seeds
 //! with a 25 % margin for the 8-seed medians (the 20-seed ratios are at
-//! most 0.95 for the band and 0.97 for the chatter). At σ = 1e-2 no window
+//! most 0.97 for the band and 0.97 for the chatter). At σ = 1e-2 no window
 //! fixes β (every one is refused) and the loop starts from the prior: the
 //! safety events are asserted as above (the 20-seed study: 0 of 20 in
 //! every cell; 10 of 20 diverged in case 1 when the filter started from
 //! the window's β̂ clamped into the whole prior), and band and chatter
-//! against ADRC as above (20-seed ratios 0.93 and 0.19).
+//! against ADRC as above (20-seed ratios 0.88 and 0.19).
 //!
 //! With 20 % of the samples missed at random from t = 5 s (each a
 //! prediction step of the filter), case 1: no run may diverge (7 of 20 did
 //! at σ = 0 while the gain stayed frozen through a miss), and the band's
 //! 8-seed median may grow by at most the issue's 2× over the same seeds
-//! without misses (20 seeds: 1.66, 1.22, 1.08, 1.17 × at σ = 0, 1e-4, 1e-3,
+//! without misses (20 seeds: 1.66, 1.24, 1.09, 1.23 × at σ = 0, 1e-4, 1e-3,
 //! 1e-2; seed blocks 21–100 at most 1.75 ×; 2.66 × at σ = 0 while a miss
 //! held α̂ constant; README, "Measurement noise: robust mode").
 use ddfl::sim::metrics::median;
@@ -152,32 +152,37 @@ fn robust_mode_is_safe_with_20_percent_of_samples_missed() {
     }
 }
 
-/// The safety events as rates (README, "Beyond the study's 20 seeds"):
-/// seeds 1–200 of every f64 cell with a measured rate of 0 (0 of 400) must
-/// stay at 0, and case 1 at σ = 1e-2, measured at 16 of 400 (4 %), may not
-/// exceed 30 of 400 (a binomial count at p = 0.04 exceeds 30 with
-/// probability about 1e-4, so the bound fails only if the rate itself has
-/// grown, to about 7 % or more). The law's sign is never wrong.
+/// The safety events over many seeds (README, "Beyond the study's 20
+/// seeds"): seeds 1–400 of every f64 cell and of the ADC in f32 hold no
+/// divergence and no wrong-sign law. Over seeds 1–1000 the measured counts
+/// are 0 except case 1 at σ = 1e-2 (1 of 1000, seed 748) and the ADC (3 of
+/// 1000, seeds 598 and up), so this checks those seeds rather than bounding
+/// a rate; with the acceptance's slew at 5 % per sample (before) case 1 at
+/// σ = 1e-2 fails it at 16 of 400.
 #[test]
-fn robust_mode_safety_rates_over_hundreds_of_seeds() {
+fn robust_mode_is_safe_on_400_seeds() {
     use ddfl::sim::noise_study::run;
+    let mut cells: Vec<(u8, Contender, Sensor)> = Vec::new();
     for case in [1u8, 2] {
         for sigma in [0.0, 1e-4, 1e-3, 1e-2] {
-            let rate_cell = case == 1 && sigma == 1e-2;
-            let seeds = if rate_cell { 400 } else { 200 };
-            let (mut diverged, mut wrong) = (0, 0);
-            for seed in 1..=seeds {
-                let m = run(case, Contender::Robust, Sensor::Noise(sigma), seed);
-                diverged += usize::from(m.diverged);
-                wrong += usize::from(m.beta_law.is_finite() && m.beta_law * m.beta_true <= 0.0);
-            }
-            eprintln!("case {case} σ {sigma:e}: diverged {diverged}/{seeds}, wrong sign {wrong}");
-            assert_eq!(wrong, 0, "case {case} σ {sigma:e}");
-            let bound = if rate_cell { 30 } else { 0 };
-            assert!(
-                diverged <= bound,
-                "case {case} σ {sigma:e}: {diverged}/{seeds} diverged > {bound}"
-            );
+            cells.push((case, Contender::Robust, Sensor::Noise(sigma)));
         }
+        cells.push((case, Contender::RobustF32, Sensor::Adc12));
+    }
+    for (case, who, sensor) in cells {
+        let (mut diverged, mut wrong) = (Vec::new(), 0);
+        for seed in 1..=400u64 {
+            let m = run(case, who, sensor, seed);
+            if m.diverged {
+                diverged.push(seed);
+            }
+            wrong += usize::from(m.beta_law.is_finite() && m.beta_law * m.beta_true <= 0.0);
+        }
+        eprintln!("case {case} {who:?} {sensor:?}: diverged {diverged:?}, wrong sign {wrong}");
+        assert_eq!(wrong, 0, "case {case} {who:?} {sensor:?}");
+        assert!(
+            diverged.is_empty(),
+            "case {case} {who:?} {sensor:?}: {diverged:?}"
+        );
     }
 }

@@ -63,7 +63,15 @@ pub(crate) const MAX_RICCATI_STEPS: u16 = 4096;
 
 /// The fraction of the way ζ_f moves towards an accepted ζ̂ per sample,
 /// and the largest relative change of the law's β per sample (bumpless).
-pub(crate) const SLEW: f64 = 0.05;
+/// Slow enough that a short confidently wrong IV episode (during a large
+/// start transient α moves far faster than the random walk assumes, and the
+/// model error correlates with the instrument) moves neither much: measured
+/// on case 1 at σ = 1e-2 over seeds 1–1000
+/// (`examples/robust_safety_survey.rs`), 0.05 diverged in about 4 % of the
+/// runs (16 of 400), 0.025 and 0.01 in 1 of 1000, 0.1 and 0.2 in 23 % and
+/// 28 % (of 400). At 2.5 % per sample the law's β still comes down from a
+/// prior's 10× over-estimate in 92 samples (1.8 s at T = 0.02).
+pub(crate) const SLEW: f64 = 0.025;
 
 /// The dither's amplitude after the exploration time, relative to its
 /// amplitude before: enough to keep the estimator informed of a drifting β,

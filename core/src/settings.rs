@@ -144,10 +144,10 @@ pub struct Settings<F> {
     /// Refuse when |β̂| > `beta_max` (the prior's upper bound, `> beta_min`);
     /// `None`: no upper bound. Required by [`Mode::Robust`], whose
     /// conservative start it is: after a refused window the law divides by
-    /// `beta_max` until β̂ is accepted. Keep it within about 5× of the true
+    /// `beta_max` until β̂ is accepted. Keep it within 10× of the true
     /// |β|: on the paper's plant at σ = 1e-2 (every window refused) that
-    /// start lost 0 of 60 runs up to 5·β, about 4 % at 10·β and half or
-    /// more from 20·β (README, "Measurement noise: robust mode").
+    /// start lost 0 of 60 runs up to 10·β and a third or more from 20·β
+    /// (README, "Measurement noise: robust mode").
     #[cfg_attr(feature = "serde", serde(default))]
     pub beta_max: Option<F>,
     /// Robust mode: intensity q of the random walk that the Kalman filter
