@@ -4,7 +4,9 @@
 //! makes a prediction step and the law runs on the prediction), against the
 //! same runs without misses; paper mode beside it. The target: the
 //! band stays within 2× the nominal. A second table repeats robust mode at
-//! σ = 0 with other `alpha_drift` (q). With `--blocks N` a third table
+//! σ = 0 with other `alpha_drift` (q). A third gives the largest ‖ξ‖ after
+//! an outage (every sample NaN for 0.1, 0.3 or 1 s from t = 20 s; median
+//! over the seeds, and the runs that diverged). With `--blocks N` a fourth table
 //! gives robust mode's ratio (and the diverged runs with misses) on seed
 //! blocks 21–40, 41–60, … (N − 1 blocks after the first 20 seeds). README,
 //! "Measurement noise: robust mode".
@@ -13,6 +15,7 @@
 use ddfl::sim::noise_study::{
     median_all as median, scenario, scenario_with_misses, Contender, Sensor, SEEDS,
 };
+use ddfl::sim::sampled_loop::Injection;
 use ddfl::sim::scenario::Scenario;
 
 /// Medians over the seeds of the band without and with misses, and the
@@ -61,6 +64,43 @@ fn ratio(b0: f64, b1: f64) -> String {
     }
 }
 
+/// Median over the seeds of max‖ξ‖ from the outage on, and the diverged
+/// runs.
+fn outage(who: Contender, sigma: f64, duration: f64) -> (f64, usize) {
+    let (mut peaks, mut diverged) = (Vec::new(), 0);
+    for seed in 1..=SEEDS {
+        let mut s = scenario(1, who, Sensor::Noise(sigma), seed);
+        s.simulation.injections = vec![Injection::NanBurst {
+            start: OUTAGE_START,
+            duration,
+        }];
+        let r = s.run_ddfl().expect("valid scenario");
+        if r.metrics.diverged {
+            diverged += 1;
+            peaks.push(f64::INFINITY);
+        } else {
+            let peak = r
+                .trace
+                .records
+                .iter()
+                .filter(|x| x.t >= OUTAGE_START)
+                .map(|x| {
+                    x.truth.xi[..r.trace.rho]
+                        .iter()
+                        .map(|v| v * v)
+                        .sum::<f64>()
+                        .sqrt()
+                })
+                .fold(0.0, f64::max);
+            peaks.push(peak);
+        }
+    }
+    (median(peaks), diverged)
+}
+
+/// The outage's start (s).
+const OUTAGE_START: f64 = 20.0;
+
 fn main() {
     println!("| σ | controller | band, no misses | band, 20 % missed | ratio | diverged (no misses, missed) |");
     println!("|---|---|---|---|---|---|");
@@ -80,6 +120,19 @@ fn main() {
     for q in [4.0, 16.0, 64.0] {
         let (b0, b1, _, _) = bands(Contender::Robust, 0.0, Some(q));
         println!("| {q} | {b0:.3e} | {b1:.3e} | {} |", ratio(b0, b1));
+    }
+    println!();
+    println!("| σ | controller | outage 0.1 s | 0.3 s | 1 s |");
+    println!("|---|---|---|---|---|");
+    for sigma in [0.0, 1e-3] {
+        for who in [Contender::Paper, Contender::Robust] {
+            print!("| {sigma:e} | {} |", who.label());
+            for duration in [0.1, 0.3, 1.0] {
+                let (peak, diverged) = outage(who, sigma, duration);
+                print!(" {peak:.3e} ({diverged}/{SEEDS} diverged) |");
+            }
+            println!();
+        }
     }
     let args: Vec<String> = std::env::args().collect();
     let blocks = match args.iter().position(|a| a == "--blocks") {

@@ -28,8 +28,8 @@
 //! prediction step of the filter), case 1: no run may diverge (7 of 20 did
 //! at σ = 0 while the gain stayed frozen through a miss), and the band's
 //! 8-seed median may grow by at most the 2× over the same seeds
-//! without misses (20 seeds: 1.66, 1.24, 1.09, 1.23 × at σ = 0, 1e-4, 1e-3,
-//! 1e-2; seed blocks 21–100 at most 1.75 ×; 2.66 × at σ = 0 while a miss
+//! without misses (20 seeds: 1.73, 1.29, 1.10, 1.22 × at σ = 0, 1e-4, 1e-3,
+//! 1e-2; seed blocks 21–100 at most 1.85 ×; 2.66 × at σ = 0 while a miss
 //! held α̂ constant; README, "Measurement noise: robust mode").
 use ddfl::sim::metrics::median;
 use ddfl::sim::noise_study::{cell, scenario, scenario_with_misses, Cell, Contender, Sensor};

@@ -152,8 +152,9 @@ pub(crate) struct Observer<F, const N: usize> {
     pub(crate) w: F,
     pub(crate) q_l: F,
     /// The drift of α̂ per sample (scaled): an exponential mean of its
-    /// corrections L_ρ·e, weight [`DRIFT_WEIGHT`]. A missed sample adds it
-    /// to the prediction's α̂.
+    /// corrections L_ρ·e, weight [`DRIFT_WEIGHT`], a missed sample's
+    /// correction counting as 0. A missed sample adds it to the
+    /// prediction's α̂.
     pub(crate) drift: F,
 }
 
@@ -572,8 +573,12 @@ impl<F: Real, const N: usize> Observer<F, N> {
             // A missed or rejected sample. The random walk predicts α̂
             // constant, but α moves along the orbit: α̂ is extrapolated by
             // its drift (without, the noise-free band with 20 % missed was
-            // 2.7× the nominal, now 1.7×).
+            // 2.7× the nominal, now 1.7×). The missing correction enters
+            // the drift's mean as 0, so that an outage extrapolates by at
+            // most drift/DRIFT_WEIGHT in all (a linear extrapolation
+            // doubled the peak after a 0.3 s outage).
             z_post[N - 1] = z_post[N - 1] + self.drift;
+            self.drift = self.drift * F::from_f64(1.0 - DRIFT_WEIGHT);
             // The steady-state gain is the one for a one-step prediction,
             // too large after a longer one (with a near-deadbeat gain at
             // σ ≈ 0, 20 % of samples missed diverged in 7 of 20 runs). The
