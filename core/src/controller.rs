@@ -505,8 +505,11 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     /// non-finite filter state: records the sample and starts the filter
     /// (bounded, O(N²·M)) — from the window and the hand-over's start, or,
     /// after an anomaly, from the current output alone (the running phase
-    /// does not keep the window), keeping β_law and the noise level. Cold and out of line, so
-    /// that its frame is not stacked on the running phase's.
+    /// does not keep the window), keeping the noise level: the filter
+    /// predicts with the last β_law, and the law restarts from the prior's
+    /// safe side, β_max (the start's variance is the prior's width), as
+    /// after a refused window. Cold and out of line, so that its frame is
+    /// not stacked on the running phase's.
     #[cold]
     #[inline(never)]
     fn restart_observer(&mut self) -> Output<F, RHO> {
