@@ -12,8 +12,9 @@
 //! "Measurement noise: robust mode".
 //!
 //! `cargo run --release --example robust_missed_samples [-- --blocks 5]`
+use ddfl::sim::metrics::norm;
 use ddfl::sim::noise_study::{
-    median_all as median, scenario, scenario_with_misses, Contender, Sensor, SEEDS,
+    flag_u64, median_all as median, scenario, scenario_with_misses, Contender, Sensor, SEEDS,
 };
 use ddfl::sim::sampled_loop::Injection;
 use ddfl::sim::scenario::Scenario;
@@ -84,13 +85,7 @@ fn outage(who: Contender, sigma: f64, duration: f64) -> (f64, usize) {
                 .records
                 .iter()
                 .filter(|x| x.t >= OUTAGE_START)
-                .map(|x| {
-                    x.truth.xi[..r.trace.rho]
-                        .iter()
-                        .map(|v| v * v)
-                        .sum::<f64>()
-                        .sqrt()
-                })
+                .map(|x| norm(&x.truth.xi[..r.trace.rho]))
                 .fold(0.0, f64::max);
             peaks.push(peak);
         }
@@ -134,13 +129,8 @@ fn main() {
             println!();
         }
     }
-    let args: Vec<String> = std::env::args().collect();
-    let blocks = match args.iter().position(|a| a == "--blocks") {
-        Some(i) => args
-            .get(i + 1)
-            .and_then(|v| v.parse::<u64>().ok())
-            .expect("--blocks N"),
-        None => return,
+    let Some(blocks) = flag_u64("--blocks") else {
+        return;
     };
     println!();
     print!("| σ (robust, f64) |");

@@ -9,17 +9,10 @@
 //!
 //! `cargo run --release --example robust_prior_margin [-- --seeds N]`
 //! (seeds 1..=N, 20 by default).
-use ddfl::sim::noise_study::{scenario, Contender, Sensor};
+use ddfl::sim::noise_study::{flag_u64, scenario, Contender, Sensor};
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let seeds = match args.iter().position(|a| a == "--seeds") {
-        Some(i) => args
-            .get(i + 1)
-            .and_then(|v| v.parse::<u64>().ok())
-            .expect("--seeds N"),
-        None => 20,
-    };
+    let seeds = flag_u64("--seeds").unwrap_or(20);
     let priors = [
         (0.2, 20.0),
         (0.02, 20.0),

@@ -5,17 +5,10 @@
 //!
 //! `cargo run --release --example robust_safety_survey [-- --seeds N]`
 //! (seeds 1..=N, 100 by default).
-use ddfl::sim::noise_study::{run, Contender, Sensor, SIGMAS};
+use ddfl::sim::noise_study::{flag_u64, run, Contender, Sensor, SIGMAS};
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let seeds = match args.iter().position(|a| a == "--seeds") {
-        Some(i) => args
-            .get(i + 1)
-            .and_then(|v| v.parse::<u64>().ok())
-            .expect("--seeds N"),
-        None => 100,
-    };
+    let seeds = flag_u64("--seeds").unwrap_or(100);
     println!(
         "| case | controller | measurement | diverged | seeds diverged | wrong-sign β in the law |"
     );
@@ -33,7 +26,7 @@ fn main() {
                     if m.diverged {
                         diverged.push(seed);
                     }
-                    if m.beta_law.is_finite() && m.beta_law * m.beta_true <= 0.0 {
+                    if m.law_sign_wrong() {
                         wrong.push(seed);
                     }
                 }

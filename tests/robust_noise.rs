@@ -161,7 +161,6 @@ fn robust_mode_is_safe_with_20_percent_of_samples_missed() {
 /// σ = 1e-2 fails it at 16 of 400.
 #[test]
 fn robust_mode_is_safe_on_400_seeds() {
-    use ddfl::sim::noise_study::run;
     let mut cells: Vec<(u8, Contender, Sensor)> = Vec::new();
     for case in [1u8, 2] {
         for sigma in [0.0, 1e-4, 1e-3, 1e-2] {
@@ -170,19 +169,11 @@ fn robust_mode_is_safe_on_400_seeds() {
         cells.push((case, Contender::RobustF32, Sensor::Adc12));
     }
     for (case, who, sensor) in cells {
-        let (mut diverged, mut wrong) = (Vec::new(), 0);
-        for seed in 1..=400u64 {
-            let m = run(case, who, sensor, seed);
-            if m.diverged {
-                diverged.push(seed);
-            }
-            wrong += usize::from(m.beta_law.is_finite() && m.beta_law * m.beta_true <= 0.0);
-        }
-        eprintln!("case {case} {who:?} {sensor:?}: diverged {diverged:?}, wrong sign {wrong}");
-        assert_eq!(wrong, 0, "case {case} {who:?} {sensor:?}");
-        assert!(
-            diverged.is_empty(),
-            "case {case} {who:?} {sensor:?}: {diverged:?}"
+        let c = cell(case, who, sensor, 400);
+        eprintln!(
+            "case {case} {who:?} {sensor:?}: diverged {}, wrong sign {} (seeds: robust_safety_survey)",
+            c.diverged, c.wrong_sign
         );
+        check_safe(&c);
     }
 }

@@ -103,11 +103,18 @@ pub struct Metrics {
     pub step_ns: std::collections::BTreeMap<&'static str, Timing>,
 }
 
-fn norm(v: &[f64]) -> f64 {
+/// The Euclidean norm (of ξ or η: `truth.xi[..rho]`).
+pub fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 impl Metrics {
+    /// The β the law divided by at the end has the wrong sign (a finite
+    /// β_law of the other sign than the plant's β, or 0); false without one.
+    pub fn law_sign_wrong(&self) -> bool {
+        self.beta_law.is_finite() && self.beta_law * self.beta_true <= 0.0
+    }
+
     /// Of a trace of a plant with `n_eta` internal states.
     pub fn of(trace: &Trace, n_eta: usize) -> Self {
         let rho = trace.rho;

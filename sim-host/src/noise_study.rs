@@ -34,6 +34,16 @@ use ddfl_core::{Mode, Sign};
 use rayon::prelude::*;
 use serde::Serialize;
 
+/// The value after `flag` on the command line (`--seeds 400`), for the
+/// study's examples; `None` without the flag. Panics on a value that is
+/// not a non-negative integer.
+pub fn flag_u64(flag: &str) -> Option<u64> {
+    let args: Vec<String> = std::env::args().collect();
+    let i = args.iter().position(|a| a == flag)?;
+    let value = args.get(i + 1).and_then(|v| v.parse::<u64>().ok());
+    Some(value.unwrap_or_else(|| panic!("{flag} N: a non-negative integer")))
+}
+
 /// The noise levels of the study (σ of white noise on y).
 pub const SIGMAS: [f64; 4] = [0.0, 1e-4, 1e-3, 1e-2];
 /// Seeds 1..=SEEDS of the full study.
@@ -243,7 +253,7 @@ pub fn cell(case: u8, who: Contender, sensor: Sensor, seeds: u64) -> Cell {
         diverged: runs.iter().filter(|m| m.diverged).count(),
         wrong_sign: runs
             .iter()
-            .filter(|m| is_ddfl && m.beta_law.is_finite() && m.beta_law * m.beta_true <= 0.0)
+            .filter(|m| is_ddfl && m.law_sign_wrong())
             .count(),
         refused: runs
             .iter()
