@@ -4,7 +4,8 @@
 //! criterion flags after `--` reach only this harness). Inputs vary from call
 //! to call and pass through `black_box`; setup stays out of the timing.
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use ddfl::core_ctl::{chain_a_bar, chain_b_bar, Controller, Gains, Model, Phase, Real, Settings};
+use ddfl::core_ctl::internals::{chain_a_bar, chain_b_bar, Model};
+use ddfl::core_ctl::{Controller, Gains, Phase, Real, Settings};
 use nalgebra::{DMatrix, DVector, SMatrix};
 use std::hint::black_box;
 

@@ -10,14 +10,14 @@
 //!
 //! A sample reported missed every 97 samples after 5 s, and NaN bursts at
 //! 6 s exercise the fault path.
-use ddfl::core_ctl::{Mode, Output, PaperController, Phase, Real, Settings, Sign};
+use ddfl::core_ctl::{ControllerR2M3, Mode, Output, Phase, Real, Settings, Sign};
 use ddfl::sim::integrate::Rk4;
 use ddfl::sim::plant::Plant;
 use ddfl::sim::plants::PaperPlant;
 use std::io::Write;
 
 #[inline(never)]
-fn ddfl_probe_step_f64(c: &mut PaperController<f64>, y: Option<f64>) -> Output<f64, 2> {
+fn ddfl_probe_step_f64(c: &mut ControllerR2M3<f64>, y: Option<f64>) -> Output<f64, 2> {
     match y {
         Some(y) => c.step(y),
         None => c.step_missed(),
@@ -25,7 +25,7 @@ fn ddfl_probe_step_f64(c: &mut PaperController<f64>, y: Option<f64>) -> Output<f
 }
 
 #[inline(never)]
-fn ddfl_probe_step_f32(c: &mut PaperController<f32>, y: Option<f32>) -> Output<f32, 2> {
+fn ddfl_probe_step_f32(c: &mut ControllerR2M3<f32>, y: Option<f32>) -> Output<f32, 2> {
     match y {
         Some(y) => c.step(y),
         None => c.step_missed(),
@@ -61,7 +61,7 @@ fn run<F: Real>(
             _ if out.fault.is_some() => "fault",
             Phase::Running => "running",
             Phase::Recovering => "fault",
-            Phase::Refused(_) => "refused",
+            _ => "refused",
         };
         was_exciting = out.phase == Phase::Exciting;
         phases.push(format!("{scalar}:{tag}"));
@@ -89,17 +89,17 @@ fn robust<F: Real>(t: f64) -> Settings<F> {
 
 fn main() {
     let mut phases = Vec::new();
-    let mut c64 = PaperController::<f64>::new(&paper(0.02)).unwrap();
+    let mut c64 = ControllerR2M3::<f64>::new(&paper(0.02)).unwrap();
     run(|y| ddfl_probe_step_f64(&mut c64, y), "f64", &mut phases);
-    let mut c32 = PaperController::<f32>::new(&paper(0.02)).unwrap();
+    let mut c32 = ControllerR2M3::<f32>::new(&paper(0.02)).unwrap();
     run(|y| ddfl_probe_step_f32(&mut c32, y), "f32", &mut phases);
-    let mut r64 = PaperController::<f64>::new(&robust(0.02)).unwrap();
+    let mut r64 = ControllerR2M3::<f64>::new(&robust(0.02)).unwrap();
     run(
         |y| ddfl_probe_step_f64(&mut r64, y),
         "robust_f64",
         &mut phases,
     );
-    let mut r32 = PaperController::<f32>::new(&robust(0.02)).unwrap();
+    let mut r32 = ControllerR2M3::<f32>::new(&robust(0.02)).unwrap();
     run(
         |y| ddfl_probe_step_f32(&mut r32, y),
         "robust_f32",

@@ -1,10 +1,16 @@
 //! The noise study alone (the reproduction runs it too):
-//! `cargo run --release --example noise_study [SEEDS]`.
+//! `cargo run --release --example noise_study [-- --seeds N]`.
+use clap::Parser;
 use ddfl_sim::noise_study::{study, table};
 
+/// Command line.
+#[derive(clap::Parser)]
+struct Args {
+    /// Seeds 1..=N per cell.
+    #[arg(long, default_value_t = 20)]
+    seeds: u64,
+}
+
 fn main() {
-    let seeds = std::env::args()
-        .nth(1)
-        .map_or(20, |s| s.parse().expect("SEEDS: a positive integer"));
-    print!("{}", table(&study(seeds)));
+    print!("{}", table(&study(Args::parse().seeds)));
 }

@@ -11,7 +11,8 @@
 //! on the same seeds: how far the 20-seed medians move with the seeds.
 //!
 //! `cargo run --release --example robust_alpha_drift`
-use ddfl::sim::noise_study::{median_all as median, run, scenario, Contender, Sensor, SEEDS};
+use ddfl::sim::metrics::median_nonfinite_as_inf;
+use ddfl::sim::noise_study::{run, scenario, Contender, Sensor, SEEDS};
 
 const SENSORS: [Sensor; 4] = [
     Sensor::Noise(1e-4),
@@ -45,7 +46,10 @@ fn robust_on(
         band.push(b);
         chatter.push(c);
     }
-    (median(band), median(chatter))
+    (
+        median_nonfinite_as_inf(band),
+        median_nonfinite_as_inf(chatter),
+    )
 }
 
 fn main() {
@@ -63,7 +67,7 @@ fn main() {
                                 (m.xi_norm_max_last_third, m.chatter)
                             })
                             .unzip();
-                        (median(b), median(c))
+                        (median_nonfinite_as_inf(b), median_nonfinite_as_inf(c))
                     })
                 })
             })
@@ -137,8 +141,8 @@ fn main() {
                         "| {}–{} | {q} | {b64:.4} | {b32:.4} | {:.4} | {c64:.4} | {c32:.4} | {:.4} |",
                         seeds.start(),
                         seeds.end(),
-                        median(a50),
-                        median(a20)
+                        median_nonfinite_as_inf(a50),
+                        median_nonfinite_as_inf(a20)
                     )
                 })
             })

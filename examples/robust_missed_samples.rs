@@ -12,10 +12,10 @@
 //! "Measurement noise: robust mode".
 //!
 //! `cargo run --release --example robust_missed_samples [-- --blocks 5]`
+use clap::Parser;
+use ddfl::sim::metrics::median_nonfinite_as_inf;
 use ddfl::sim::metrics::norm;
-use ddfl::sim::noise_study::{
-    flag_u64, median_all as median, scenario, scenario_with_misses, Contender, Sensor, SEEDS,
-};
+use ddfl::sim::noise_study::{scenario, scenario_with_misses, Contender, Sensor, SEEDS};
 use ddfl::sim::sampled_loop::Injection;
 use ddfl::sim::scenario::Scenario;
 
@@ -53,7 +53,12 @@ fn bands_on(
             &mut div1,
         ));
     }
-    (median(nominal), median(dropped), div0, div1)
+    (
+        median_nonfinite_as_inf(nominal),
+        median_nonfinite_as_inf(dropped),
+        div0,
+        div1,
+    )
 }
 
 /// b1/b0, or "–" when half or more of the runs diverged (a median of ∞).
@@ -90,11 +95,19 @@ fn outage(who: Contender, sigma: f64, duration: f64) -> (f64, usize) {
             peaks.push(peak);
         }
     }
-    (median(peaks), diverged)
+    (median_nonfinite_as_inf(peaks), diverged)
 }
 
 /// The outage's start (s).
 const OUTAGE_START: f64 = 20.0;
+
+/// Command line.
+#[derive(clap::Parser)]
+struct Args {
+    /// Also run seeds 21..=20·N in blocks of 20 (robust mode, f64).
+    #[arg(long)]
+    blocks: Option<u64>,
+}
 
 fn main() {
     println!("| σ | controller | band, no misses | band, 20 % missed | ratio | diverged (no misses, missed) |");
@@ -129,7 +142,7 @@ fn main() {
             println!();
         }
     }
-    let Some(blocks) = flag_u64("--blocks") else {
+    let Some(blocks) = Args::parse().blocks else {
         return;
     };
     println!();

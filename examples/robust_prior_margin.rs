@@ -9,10 +9,19 @@
 //!
 //! `cargo run --release --example robust_prior_margin [-- --seeds N]`
 //! (seeds 1..=N, 20 by default).
-use ddfl::sim::noise_study::{flag_u64, scenario, Contender, Sensor};
+use clap::Parser;
+use ddfl::sim::noise_study::{scenario, Contender, Sensor};
+
+/// Command line.
+#[derive(clap::Parser)]
+struct Args {
+    /// Seeds 1..=N.
+    #[arg(long, default_value_t = 20)]
+    seeds: u64,
+}
 
 fn main() {
-    let seeds = flag_u64("--seeds").unwrap_or(20);
+    let seeds = Args::parse().seeds;
     let priors = [
         (0.2, 20.0),
         (0.02, 20.0),

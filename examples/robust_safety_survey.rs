@@ -5,10 +5,19 @@
 //!
 //! `cargo run --release --example robust_safety_survey [-- --seeds N]`
 //! (seeds 1..=N, 100 by default).
-use ddfl::sim::noise_study::{flag_u64, run, Contender, Sensor, SIGMAS};
+use clap::Parser;
+use ddfl::sim::noise_study::{run, Contender, Sensor, SIGMAS};
+
+/// Command line.
+#[derive(clap::Parser)]
+struct Args {
+    /// Seeds 1..=N.
+    #[arg(long, default_value_t = 100)]
+    seeds: u64,
+}
 
 fn main() {
-    let seeds = flag_u64("--seeds").unwrap_or(100);
+    let seeds = Args::parse().seeds;
     println!(
         "| case | controller | measurement | diverged | seeds diverged | wrong-sign β in the law |"
     );

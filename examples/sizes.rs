@@ -1,7 +1,7 @@
 //! Prints the RAM footprint (size_of) of the controller.
 //!
 //! `cargo run --release --example sizes`
-use ddfl::core_ctl::{ControllerR4M5, PaperController};
+use ddfl::core_ctl::{ControllerR2M3, ControllerR4M5};
 use std::mem::size_of;
 
 fn main() {
@@ -9,8 +9,8 @@ fn main() {
     println!("|---|---|---|");
     println!(
         "| ρ = 2, m = 3 (any l) | {} | {} |",
-        size_of::<PaperController<f32>>(),
-        size_of::<PaperController<f64>>()
+        size_of::<ControllerR2M3<f32>>(),
+        size_of::<ControllerR2M3<f64>>()
     );
     println!(
         "| ρ = 4, m = 5 (any l) | {} | {} |",

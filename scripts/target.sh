@@ -7,7 +7,7 @@
 # painted stack high-water; and whether every u and status is bit-identical
 # to the host's (an FNV-1a hash over all samples; harness/src/probe.rs is
 # the one source of all runs).
-#   bash scripts/target.sh [--check] [--json FILE]
+#   bash scripts/target.sh [--check] [--json FILE] [--markdown]
 # Builds: "speed" (the recommended firmware build, checked: opt-level 3,
 # ddfl-core's feature vsqrt; harness/Cargo.toml) on the M4F and the M7, and
 # "size" (opt-level "s", no vsqrt: the crate without unsafe) on the M4F.
@@ -21,6 +21,8 @@
 # benches (f32_r2_m3) and phases excitation, handover, running, fault, all
 # (each the larger over the two streams); "streams" has the per-stream
 # figures and stacks, "size_build" the opt-level "s" build's.
+# --markdown: print only the per-shape tables of docs/performance.md (speed
+# build f32 on the M4F, f64 on the M7; size build f32 on the M4F).
 # Method: QEMU's -icount shift=7 advances virtual time by 2^7 ns per
 # instruction; SysTick, clocked at the 25 MHz system clock, counts 3.2 ticks
 # per instruction. Reported: round((ticks - empty-measurement ticks) / 3.2),
@@ -30,12 +32,13 @@
 # bit-identical (or, with --check, a target is exceeded).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-json="" check=0
+json="" check=0 markdown=0
 while [ $# -gt 0 ]; do
     case "$1" in
     --json) json="${2:?--json needs a file}"; shift 2 ;;
     --check) check=1; shift ;;
-    *) echo "usage: $0 [--check] [--json FILE]" >&2; exit 2 ;;
+    --markdown) markdown=1; shift ;;
+    *) echo "usage: $0 [--check] [--json FILE] [--markdown]" >&2; exit 2 ;;
     esac
 done
 command -v qemu-system-arm >/dev/null || { echo "qemu-system-arm is not installed" >&2; exit 2; }
@@ -58,9 +61,9 @@ elf() { echo "$target_dir/$1/thumbv7em-none-eabihf/release/ddfl-target"; }
 speed="$(qemu mps2-an386 cortex-m4 "$(elf speed)")
 $(qemu mps2-an500 cortex-m7 "$(elf m7)")"
 size=$(qemu mps2-an386 cortex-m4 "$(elf size)")
-python3 - "$host" "$speed" "$size" "$json" "$check" "${DDFL_TARGET_LIMITS:-running=250,excitation=1000,all=1500}" <<'PY'
-import json, re, sys
-host, speed, size, out, check, limits = sys.argv[1:7]
+python3 - "$host" "$speed" "$size" "$json" "$check" "${DDFL_TARGET_LIMITS:-running=250,excitation=1000,all=1500}" "$markdown" <<'PY'
+import contextlib, io, json, re, sys
+host, speed, size, out, check, limits, markdown = sys.argv[1:8]
 hosts = dict(re.findall(r"shape ([\w:]+) hash (\w+) samples", host))
 limits = {k: int(v) for k, v in (kv.split("=") for kv in limits.split(","))}
 
@@ -94,10 +97,31 @@ def parse(target, label):
     print(f"calibration: a 1000-iteration loop of 3 instructions = {cal} instructions")
     return doc, identical
 
-doc, identical = parse(speed, "speed build (opt-level 3, vsqrt; M4F f32, M7 f64)")
+# With --markdown the per-phase tables are not printed (only the docs' tables).
+quiet = contextlib.redirect_stdout(io.StringIO()) if markdown == "1" else contextlib.nullcontext()
+with quiet:
+    doc, identical = parse(speed, "speed build (opt-level 3, vsqrt; M4F f32, M7 f64)")
+    size_doc, size_identical = parse(size, 'size build (opt-level "s", no vsqrt; M4F f32)')
 identical &= set(doc) == set(hosts)
-size_doc, size_identical = parse(size, 'size build (opt-level "s", no vsqrt; M4F f32)')
 identical &= size_identical and set(size_doc) == {s for s in hosts if s.startswith("f32")}
+def shape_table(title, streams, prefix):
+    """One docs table: a row per shape and stream."""
+    print(f"\n{title}\n")
+    print("| shape (stream) | excitation max | hand-over max | running median / max | fault max | all max | stack |")
+    print("|---|---|---|---|---|---|---|")
+    get = lambda p, ph, k: str(p[ph][k]) if ph in p else "–"
+    for key, p in streams.items():
+        if not key.startswith(prefix):
+            continue
+        shape, stream = key.split(":")
+        running = f"{p['running']['median']} / {p['running']['max']}" if "running" in p else "– (refused)"
+        print(f"| {shape} ({stream}) | {get(p, 'excitation', 'max')} | {get(p, 'handover', 'max')} | {running} "
+              f"| {get(p, 'fault', 'max')} | {get(p, 'all', 'max')} | {p['stack_bytes']} B |")
+
+if markdown == "1":
+    shape_table("Speed build (opt-level 3, `vsqrt`), f32 on the Cortex-M4F:", doc, "f32")
+    shape_table("Speed build, f64 on the Cortex-M7:", doc, "f64")
+    shape_table('Size build (opt-level "s", no `vsqrt`), f32 on the Cortex-M4F:', size_doc, "f32")
 print(f"\nall shapes of all builds bit-identical: {'yes' if identical else 'NO'}")
 failed = []
 if check == "1":

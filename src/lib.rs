@@ -3,3 +3,8 @@
 #![forbid(unsafe_code)]
 pub use ddfl_core as core_ctl;
 pub use ddfl_sim as sim;
+
+/// The README's Rust examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

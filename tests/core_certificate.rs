@@ -3,12 +3,13 @@
 //! setting is a typed error; the certificate's fields match a batch SVD/QR.
 mod common;
 use common::*;
+use ddfl::core_ctl::internals::Model;
 use ddfl::core_ctl::{
-    ConfigError, Controller, Excitation, Model, PaperController, Phase, Refusal, Settings, Sign,
+    ConfigError, Controller, ControllerR2M3, Excitation, Phase, Refusal, Settings, Sign,
 };
 use nalgebra::{DMatrix, DVector};
 
-type Paper = PaperController<f64>;
+type Paper = ControllerR2M3<f64>;
 
 /// The paper's settings (l = 8) with gains `k`.
 fn paper(k: [f64; 2]) -> Settings<f64> {

@@ -133,13 +133,14 @@ fn f32_is_lossless() {
 /// bound of 1e-10 holds for β̂ and the state.
 #[test]
 fn l_is_a_run_time_setting_from_the_minimum_to_ten_thousand() {
-    use ddfl::core_ctl::{Model, PaperController, Phase, Settings};
+    use ddfl::core_ctl::internals::Model;
+    use ddfl::core_ctl::{ControllerR2M3, Phase, Settings};
     let model = Model::<f64, 2, 3, 3>::new(T).unwrap();
     for l in [6u16, 50, 10_000] {
         let mut s = Settings::new(T, &gains_for::<2>());
         s.l = Some(l);
         s.max_excitation_samples = u32::from(l) + 10;
-        let mut ctl = PaperController::<f64>::new(&s).unwrap();
+        let mut ctl = ControllerR2M3::<f64>::new(&s).unwrap();
         assert_eq!(ctl.config().columns(), usize::from(l));
         let mut plant = ExactPlant::<3>::new(&model, [0.5, -0.3, 0.01], BETA);
         let mut exciting = 0usize;

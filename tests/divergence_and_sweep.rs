@@ -3,7 +3,7 @@
 //! one checkable row per (value, seed); ADRC can be given a fixed b0.
 mod common;
 use common::tmp_dir;
-use ddfl::sim::cli::{run, Cli, Command, SweepParam, SWEEP_COLUMNS};
+use ddfl::sim::cli::{run, Cli, Command, SweepParam};
 use ddfl::sim::scenario::{Role, Scenario};
 
 /// Positive gains make the linearized chain unstable (poles of
@@ -70,7 +70,6 @@ fn sweep_writes_one_row_per_value_and_seed() {
     .unwrap();
     let mut rd = csv::Reader::from_path(out.join("sweep.csv")).unwrap();
     let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
-    assert_eq!(header, SWEEP_COLUMNS);
     for required in [
         "value",
         "seed",

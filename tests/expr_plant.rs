@@ -123,7 +123,11 @@ fn bad_equations_are_errors_that_name_the_field() {
             GOOD.replace("2*x2 + e1^2 + 2*u", "2*x2 + ln(-x1) + 2*u"),
             "plant.rhs[1]",
         ),
-        (GOOD.replace("beta = \"2\"\n", ""), "baselines.oracle"),
+        (
+            GOOD.replace("beta = \"2\"\n", "")
+                .replace("[controller]", "[baselines]\noracle = true\n[controller]"),
+            "baselines.oracle",
+        ),
         (GOOD.replace("states = [", "stats = ["), "stats"),
         (
             GOOD.replace("e1^2 + 2*u", "e1^2 + k*u").replace(
@@ -203,4 +207,137 @@ fn output_files_are_named_by_role() {
     let s = Scenario::from_toml(&std::fs::read_to_string(&file).unwrap()).unwrap();
     let roles: Vec<Role> = s.run_all().unwrap().iter().map(|r| r.role).collect();
     assert_eq!(roles, [Role::Ddfl, Role::Adrc]);
+}
+
+/// The expression plant's one evaluator against two references, on random
+/// expressions and states: direct Rust evaluation of the same tree, and
+/// exmex (an independent parser and evaluator) on the fully parenthesized
+/// text. Same operations in the same order, so they agree to rounding; the
+/// tolerance, 1e-12 relative, leaves room for `x^2` evaluated as x·x against
+/// powf and for exmex's own evaluation order inside a parenthesis.
+mod random_expressions {
+    use ddfl::sim::plants::Expression;
+    use exmex::prelude::*;
+    use proptest::prelude::*;
+
+    #[derive(Clone, Debug)]
+    enum E {
+        Num(f64),
+        Var(usize),
+        Neg(Box<E>),
+        Bin(char, Box<E>, Box<E>),
+        F1(&'static str, Box<E>),
+    }
+
+    const F1: [&str; 8] = ["sin", "cos", "tan", "exp", "sqrt", "abs", "tanh", "atan"];
+
+    fn leaf() -> impl Strategy<Value = E> {
+        prop_oneof![
+            (-4.0f64..4.0).prop_map(|v| E::Num((v * 8.0).round() / 8.0)),
+            (0usize..3).prop_map(E::Var),
+        ]
+    }
+
+    fn expr() -> impl Strategy<Value = E> {
+        leaf().prop_recursive(5, 40, 2, |inner| {
+            prop_oneof![
+                inner.clone().prop_map(|a| E::Neg(Box::new(a))),
+                (
+                    prop::sample::select(vec!['+', '-', '*', '/', '^']),
+                    inner.clone(),
+                    inner.clone()
+                )
+                    .prop_map(|(c, a, b)| E::Bin(c, Box::new(a), Box::new(b))),
+                (prop::sample::select(F1.to_vec()), inner).prop_map(|(f, a)| E::F1(f, Box::new(a))),
+            ]
+        })
+    }
+
+    const NAMES: [&str; 3] = ["x1", "x2", "u"];
+
+    fn text(e: &E) -> String {
+        match e {
+            E::Num(v) => format!("{v}"),
+            E::Var(i) => NAMES[*i].into(),
+            E::Neg(a) => format!("(-({}))", text(a)),
+            E::Bin(c, a, b) => format!("(({}){c}({}))", text(a), text(b)),
+            E::F1(f, a) => format!("{f}({})", text(a)),
+        }
+    }
+
+    fn direct(e: &E, v: &[f64]) -> f64 {
+        match e {
+            E::Num(x) => *x,
+            E::Var(i) => v[*i],
+            E::Neg(a) => -direct(a, v),
+            E::Bin(c, a, b) => {
+                let (a, b) = (direct(a, v), direct(b, v));
+                match c {
+                    '+' => a + b,
+                    '-' => a - b,
+                    '*' => a * b,
+                    '/' => a / b,
+                    _ => a.powf(b),
+                }
+            }
+            E::F1(f, a) => {
+                let a = direct(a, v);
+                match *f {
+                    "sin" => a.sin(),
+                    "cos" => a.cos(),
+                    "tan" => a.tan(),
+                    "exp" => a.exp(),
+                    "sqrt" => a.sqrt(),
+                    "abs" => a.abs(),
+                    "tanh" => a.tanh(),
+                    _ => a.atan(),
+                }
+            }
+        }
+    }
+
+    fn agree(a: f64, b: f64) -> bool {
+        (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= 1e-12 * (1.0 + b.abs())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+        #[test]
+        fn the_compiled_tree_agrees_with_direct_evaluation_and_exmex(
+            e in expr(),
+            state in prop::array::uniform3(-3.0f64..3.0),
+        ) {
+            let src = text(&e);
+            let names: Vec<String> = NAMES.iter().map(|s| s.to_string()).collect();
+            let ours = Expression::parse("f", &src, &names).unwrap().eval(&state);
+            let want = direct(&e, &state);
+            prop_assert!(agree(ours, want), "{src} at {state:?}: {ours} vs direct {want}");
+            let ex = exmex::parse::<f64>(&src).unwrap();
+            let picked: Vec<f64> = ex
+                .var_names()
+                .iter()
+                .map(|n| state[NAMES.iter().position(|m| m == n).unwrap()])
+                .collect();
+            let theirs = ex.eval(&picked).unwrap_or(f64::NAN);
+            prop_assert!(agree(ours, theirs), "{src} at {state:?}: {ours} vs exmex {theirs}");
+        }
+    }
+}
+
+/// A typed-in plant without `alpha` and `beta` runs without the oracle by
+/// default, and the output says so; `oracle = true` still asks for them.
+#[test]
+fn a_plant_without_truth_runs_without_the_default_oracle() {
+    let no_truth = GOOD
+        .replace("alpha = \"-sin(x1) + 2*x2 + e1^2\"\n", "")
+        .replace("beta = \"2\"\n", "");
+    let s = Scenario::from_toml(&no_truth).unwrap();
+    let roles: Vec<Role> = s.run_all().unwrap().iter().map(|r| r.role).collect();
+    assert_eq!(roles, [Role::Ddfl, Role::Adrc]);
+    assert!(s.oracle_note().unwrap().contains("no oracle baseline"));
+    assert!(Scenario::from_toml(GOOD).unwrap().oracle_note().is_none());
+    let explicit = no_truth.replace("[controller]", "[baselines]\noracle = true\n[controller]");
+    assert!(Scenario::from_toml(&explicit)
+        .unwrap_err()
+        .contains("baselines.oracle"));
 }

@@ -4,9 +4,10 @@
 //! the folded law equals the paper's u = β̂⁻¹(−α̂ + K(ξ̂ − ξ_ref) + y_ref^(ρ)).
 mod common;
 use common::ExactPlant;
-use ddfl::core_ctl::{Model, PaperController, Reference, Settings};
+use ddfl::core_ctl::internals::Model;
+use ddfl::core_ctl::{ControllerR2M3, Reference, Settings};
 
-type Paper = PaperController<f64>;
+type Paper = ControllerR2M3<f64>;
 
 fn paper(k: [f64; 2]) -> Settings<f64> {
     let mut s = Settings::new(0.02, &k);

@@ -4,7 +4,7 @@
 //! hardware instruction) and the inline integer root that a Cortex-M4F
 //! build without the `vsqrt` feature runs (`sqrt_f32_integer`, used by the
 //! identification certificate and the robust mode's standard error).
-use ddfl::core_ctl::{sqrt_f32_integer, Real};
+use ddfl::core_ctl::internals::{root, sqrt_f32_integer};
 
 /// `ours` (the root called `name`) of `x` equals IEEE `sqrt(x)` bit for bit,
 /// or both are NaN.
@@ -22,7 +22,7 @@ fn assert_root(name: &str, x: f32, ours: f32) {
 fn check(bits: u32) {
     let x = f32::from_bits(bits);
     assert_root("integer", x, sqrt_f32_integer(x));
-    assert_root("Real::root", x, x.root());
+    assert_root("Real::root", x, root(x));
 }
 
 /// Every 61st bit pattern (a prime stride: all exponents, both signs, NaNs

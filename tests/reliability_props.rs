@@ -5,7 +5,8 @@
 //! identification on clean data is exact again (nothing was corrupted).
 mod common;
 use common::ExactPlant;
-use ddfl::core_ctl::{Controller, Model, Phase, Real, Settings};
+use ddfl::core_ctl::internals::Model;
+use ddfl::core_ctl::{Controller, Phase, Real, Settings};
 use proptest::prelude::*;
 
 #[derive(Clone, Copy, Debug)]

@@ -5,7 +5,8 @@
 //! loop on an unstable plant, and identifies β in closed loop.
 mod common;
 use common::*;
-use ddfl::core_ctl::{Mode, Model, PaperController, Phase, Refusal, Settings, Sign};
+use ddfl::core_ctl::internals::Model;
+use ddfl::core_ctl::{ControllerR2M3, Mode, Phase, Refusal, Settings, Sign};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -27,7 +28,7 @@ fn window(l: u16, sigma: f64, seed: u64, robust: bool) -> (f64, f64, f64, bool) 
         s.beta_min = 0.2;
         s.beta_max = Some(20.0);
     }
-    let mut ctl = PaperController::<f64>::new(&s).unwrap();
+    let mut ctl = ControllerR2M3::<f64>::new(&s).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(1000 + seed);
     let noise = Normal::new(0.0, sigma.max(1e-300)).unwrap();
     while ctl.certificate().is_none() {
@@ -123,7 +124,7 @@ fn a_refused_window_closes_the_loop_inside_the_prior_and_finds_beta() {
     s.beta_sign = Some(Sign::Positive);
     s.beta_min = 0.2;
     s.beta_max = Some(20.0);
-    let mut ctl = PaperController::<f64>::new(&s).unwrap();
+    let mut ctl = ControllerR2M3::<f64>::new(&s).unwrap();
     for _ in 0..1500 {
         let out = ctl.step(plant.y());
         assert!(out.u.is_finite());
@@ -143,9 +144,9 @@ fn a_refused_window_closes_the_loop_inside_the_prior_and_finds_beta() {
     );
     // Robust mode needs a sign and an upper bound; paper mode refuses as before.
     s.beta_max = None;
-    assert!(PaperController::<f64>::new(&s).is_err());
+    assert!(ControllerR2M3::<f64>::new(&s).is_err());
     s.mode = Mode::Paper;
-    let mut paper = PaperController::<f64>::new(&s).unwrap();
+    let mut paper = ControllerR2M3::<f64>::new(&s).unwrap();
     for _ in 0..20 {
         paper.step(0.0);
     }

@@ -31,7 +31,7 @@
 //! without misses (20 seeds: 1.73, 1.29, 1.10, 1.22 × at σ = 0, 1e-4, 1e-3,
 //! 1e-2; seed blocks 21–100 at most 1.85 ×; 2.66 × at σ = 0 while a miss
 //! held α̂ constant; README, "Measurement noise: robust mode").
-use ddfl::sim::metrics::median;
+use ddfl::sim::metrics::median_skipping_nonfinite;
 use ddfl::sim::noise_study::{cell, scenario, scenario_with_misses, Cell, Contender, Sensor};
 
 const SEEDS: u64 = 8;
@@ -139,7 +139,10 @@ fn robust_mode_is_safe_with_20_percent_of_samples_missed() {
                 nominal.push(m0.xi_norm_max_last_third);
                 dropped.push(m1.xi_norm_max_last_third);
             }
-            let (b0, b1) = (median(nominal), median(dropped));
+            let (b0, b1) = (
+                median_skipping_nonfinite(nominal),
+                median_skipping_nonfinite(dropped),
+            );
             eprintln!(
                 "{who:?} σ {sigma:e}: band {b0:.3e}, with 20 % missed {b1:.3e} ({:.2} ×)",
                 b1 / b0

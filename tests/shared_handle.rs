@@ -5,10 +5,11 @@
 //! and swaps gains never sees a torn state.
 mod common;
 use common::ExactPlant;
-use ddfl::core_ctl::{Gains, Model, PaperController, Phase, Settings, Shared};
+use ddfl::core_ctl::internals::Model;
+use ddfl::core_ctl::{ControllerR2M3, Gains, Phase, Settings, Shared};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-type Paper = PaperController<f64>;
+type Paper = ControllerR2M3<f64>;
 
 fn paper() -> Settings<f64> {
     let mut s = Settings::new(0.02, &[-20.0, -10.0]);

@@ -4,14 +4,12 @@
 
 use crate::Controller;
 
-/// The paper's shape: ρ = 2, m = 3 (use it with l = 8, the paper's
-/// window).
-pub type PaperController<F> = Controller<F, 2, 3, 3>;
 /// ρ = 1, m = 2 (the smallest window).
 pub type ControllerR1M2<F> = Controller<F, 1, 2, 2>;
 /// ρ = 1, m = 4.
 pub type ControllerR1M4<F> = Controller<F, 1, 2, 4>;
-/// ρ = 2, m = 3 (the paper's).
+/// ρ = 2, m = 3: the paper's shape (use it with l = 8 for the paper's
+/// window).
 pub type ControllerR2M3<F> = Controller<F, 2, 3, 3>;
 /// ρ = 2, m = 6 (m = 2ρ + 2).
 pub type ControllerR2M6<F> = Controller<F, 2, 3, 6>;

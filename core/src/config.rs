@@ -3,9 +3,11 @@
 //! reads but never writes lives here; what changes from sample to sample is
 //! the controller's state ([`crate::controller`]).
 
+use crate::identification::Prior;
+use crate::law::OutputBounds;
 use crate::{
-    Acceptance, ConfigError, Excitation, Gains, Limits, Mode, Model, ObserverModel, Real,
-    Reference, SafeAction, Settings, Sign,
+    Acceptance, ConfigError, Excitation, Gains, Limits, Model, ObserverModel, Real, Reference,
+    SafeAction, Settings,
 };
 
 /// The validated, immutable configuration of a controller of relative
@@ -19,8 +21,7 @@ pub struct Config<F, const RHO: usize, const N: usize, const M: usize> {
     pub(crate) gains: Gains<F, RHO>,
     pub(crate) reference: Reference<F, RHO>,
     pub(crate) limits: Limits<F>,
-    pub(crate) y_min: F,
-    pub(crate) y_max: F,
+    pub(crate) bounds: OutputBounds<F>,
     pub(crate) safe: SafeAction<F>,
     pub(crate) excitation: Excitation<F>,
     pub(crate) seed: u64,
@@ -44,107 +45,30 @@ pub struct Config<F, const RHO: usize, const N: usize, const M: usize> {
 pub const MAX_COLUMNS: usize = 60_000;
 
 impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N, M> {
-    /// Checks `settings` as a whole and builds the model. The error names
-    /// the first offending group, in this order: sample period, gains,
-    /// reference, columns l, actuator limits, output bounds, safe output,
-    /// excitation, β_min, prior (β_max, robust mode's sign), acceptance
-    /// thresholds, model. Never panics.
+    /// Checks `settings` as a whole and builds the model. Each group is
+    /// checked by its own type; the error names the first offending group,
+    /// in this order: sample period, gains, reference, columns l, actuator
+    /// limits, output bounds, safe output, excitation, the prior (β_min,
+    /// β_max, robust mode's sign), acceptance thresholds, robust mode's
+    /// observer, model. Never panics.
     pub fn new(s: &Settings<F>) -> Result<Self, ConfigError> {
         let t = s.sample_period;
         if !(t.is_finite() && t > F::zero()) {
             return Err(ConfigError::SamplePeriod);
         }
-        let gains = Gains(s.gain_array::<RHO>()?);
-        gains.validate()?;
-        let reference = match s.reference.len() {
-            0 => Reference::default(),
-            n if n == RHO + 1 => {
-                let mut xi = [F::zero(); RHO];
-                xi.copy_from_slice(&s.reference[..RHO]);
-                Reference {
-                    xi,
-                    feedforward: s.reference[RHO],
-                }
-            }
-            _ => return Err(ConfigError::Reference),
-        };
-        reference.validate()?;
+        let gains = Gains::from_settings(s)?;
+        let reference = Reference::from_settings(s)?;
         let l = s.columns(RHO);
         if !(2 * N..=MAX_COLUMNS).contains(&l) {
             return Err(ConfigError::Columns);
         }
-        let u_initial = s.u_initial.unwrap_or_else(|| {
-            // 0 clamped into the limits (plain comparisons: NaN limits are
-            // refused by the limits' own check just below).
-            if F::zero() < s.u_min {
-                s.u_min
-            } else if F::zero() > s.u_max {
-                s.u_max
-            } else {
-                F::zero()
-            }
-        });
-        let limits = Limits {
-            u_min: s.u_min,
-            u_max: s.u_max,
-            rate: s.rate_limit,
-            u_initial,
-        };
-        limits.validate()?;
-        if s.y_min.is_nan() || s.y_max.is_nan() || s.y_min >= s.y_max {
-            return Err(ConfigError::OutputBounds);
-        }
-        let safe = match s.safe_u {
-            None => SafeAction::Hold,
-            Some(u) if u.is_finite() && u >= s.u_min && u <= s.u_max => SafeAction::Fixed(u),
-            Some(_) => return Err(ConfigError::SafeOutput),
-        };
+        let limits = Limits::from_settings(s)?;
+        let bounds = OutputBounds::from_settings(s)?;
+        let safe = SafeAction::from_settings(s)?;
         s.excitation.validate(s.u_min, s.u_max)?;
-        if !(s.beta_min.is_finite() && s.beta_min > F::zero()) {
-            return Err(ConfigError::BetaMin);
-        }
-        let beta_max = s.beta_max.unwrap_or(F::infinity());
-        if s.beta_max
-            .is_some_and(|b| !(b.is_finite() && b > s.beta_min))
-        {
-            return Err(ConfigError::Prior);
-        }
-        let beta_prior = match (s.mode, s.beta_sign, s.beta_max) {
-            (Mode::Paper, _, _) => None,
-            (Mode::Robust, Some(Sign::Positive), Some(b)) => Some(b),
-            (Mode::Robust, Some(Sign::Negative), Some(b)) => Some(-b),
-            (Mode::Robust, _, _) => return Err(ConfigError::Prior),
-        };
-        let acceptance = Acceptance {
-            rank_tolerance: s
-                .rank_tolerance
-                .unwrap_or_else(|| F::from_f64(200.0 * (2 * N) as f64) * F::epsilon()),
-            max_error_bound: s.max_error_bound,
-            y_resolution: s.y_resolution,
-            beta_min: s.beta_min,
-            beta_max,
-            require_sign: s.mode == Mode::Robust,
-            beta_sign: s.beta_sign,
-            max_excitation_samples: s.max_excitation_samples,
-        };
-        acceptance.validate(l + RHO + 2)?;
-        let robust_ok = s.alpha_drift.is_finite()
-            && s.alpha_drift > F::zero()
-            && s.forgetting_time.is_finite()
-            && s.forgetting_time > F::from_f64(2.0) * t
-            && s.dither_amplitude.is_finite()
-            && s.dither_amplitude >= F::zero()
-            && s.dither_hold >= 1
-            && s.beta_accuracy.is_finite()
-            && s.beta_accuracy > F::zero()
-            && s.exploration_time.is_finite()
-            && s.exploration_time >= F::zero();
-        if !robust_ok {
-            return Err(ConfigError::Robust);
-        }
-        let dither =
-            (s.dither_amplitude > F::zero()).then_some((s.dither_amplitude, s.dither_hold));
-        let observer = ObserverModel::new(s, beta_max);
+        let prior = Prior::from_settings(s)?;
+        let acceptance = Acceptance::from_settings(s, &prior, 2 * N, l + RHO + 2)?;
+        let observer = ObserverModel::from_settings(s, &prior)?;
         let model = Model::new(t)?;
         let rate_step = match limits.rate {
             Some(r) => r * t,
@@ -155,22 +79,23 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
             gains,
             reference,
             limits,
-            y_min: s.y_min,
-            y_max: s.y_max,
+            bounds,
             safe,
             excitation: s.excitation,
             seed: s.seed,
             acceptance,
-            beta_prior,
+            beta_prior: prior.robust_start(),
             observer,
-            dither,
+            dither: (s.dither_amplitude > F::zero()).then_some((s.dither_amplitude, s.dither_hold)),
             // `l` ≤ MAX_COLUMNS < 2^16, checked above.
             l: l as u16,
             rate_step,
         })
     }
 
-    /// The model matrices built at construction.
+    /// The model matrices built at construction (internal: see
+    /// [`crate::internals`]).
+    #[doc(hidden)]
     pub fn model(&self) -> &Model<F, RHO, N, M> {
         &self.model
     }

@@ -9,6 +9,7 @@ use crate::{
 
 /// The controller's phase.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Phase {
     /// Applying the persistently exciting input and identifying β̂.
     Exciting,
@@ -61,6 +62,7 @@ pub struct Output<F, const RHO: usize> {
 
 /// Counters of what the controller did with bad input (saturating).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct Diagnostics {
     /// Samples rejected as NaN/±∞ or implausible.
     pub rejected: u32,
@@ -104,16 +106,11 @@ enum Stage<F, const N: usize, const M: usize> {
 }
 
 impl<F: Real, const N: usize, const M: usize> Stage<F, N, M> {
-    /// `*stage = Observing(Observer::EMPTY)`, out of line. Alone in its
-    /// function the constant is a memset in place at opt-level 3 and "s";
-    /// inside `fold` at opt-level 3 LLVM built it on the stack and copied it
-    /// (scripts/target.sh: painted stack at the f32 ρ = 3 hand-over 588 B
-    /// instead of 376 B), and a function returning the value was built on
-    /// the stack at "s" (scripts/footprint.sh: 312 B at the f32 ρ = 2
-    /// hand-over, over the 256 B target). Paper mode's
-    /// `Reconstruction::empty()` stays a function inside `fold`, where both
-    /// opt-levels store it in place. For N = 4 at "s" the value still goes
-    /// through this function's stack (272 B).
+    /// `*stage = Observing(Observer::EMPTY)`, out of line: alone in its
+    /// function the constant is stored in place (a memset) at opt-level 3
+    /// and "s", where other forms built the value on the stack first and
+    /// broke the stack target (docs/decisions.md, "The filter's empty
+    /// state").
     #[inline(never)]
     fn enter_observing(stage: &mut Self) {
         *stage = Stage::Observing(Observer::EMPTY);
@@ -183,7 +180,7 @@ impl<F: Real, const N: usize, const M: usize> State<F, N, M> {
 /// (the extended state dimension; a compile error if different), `M` =
 /// reconstruction window m ≥ ρ + 1. The number of identification columns l
 /// is a setting ([`Settings::l`]). The paper's configuration is
-/// `Controller<f64, 2, 3, 3>` with l = 8 ([`crate::PaperController`]).
+/// `Controller<f64, 2, 3, 3>` with l = 8 ([`crate::ControllerR2M3`]).
 ///
 /// Timeline (no rejected samples): the l regression rows need l + ρ + 1
 /// outputs, so the last row enters in the update of sample l + ρ; sample
@@ -286,7 +283,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     fn classify(&self, y: F) -> Result<F, SampleFault> {
         if !y.is_finite() {
             Err(SampleFault::NonFinite)
-        } else if !(y >= self.config.y_min && y <= self.config.y_max) {
+        } else if !(y >= self.config.bounds.y_min && y <= self.config.bounds.y_max) {
             Err(SampleFault::Implausible)
         } else {
             Ok(y)
@@ -694,8 +691,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         // β_max (where half of the σ = 1e-2 windows of the noise study were
         // clamped, 10·β) the lag of that large term diverged. A window's β̂
         // that noise has shrunk towards 0 (errors in variables) stays
-        // usable. README, "Measurement noise: robust mode", and
-        // `examples/robust_prior_margin.rs`.
+        // usable (docs/robust-mode.md).
         let signed = b * om.sign;
         let m = if signed.is_finite() && signed > om.beta_min {
             if signed < om.beta_center {
@@ -860,7 +856,9 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         &self.config
     }
 
-    /// The model matrices built at construction.
+    /// The model matrices built at construction (internal: see
+    /// [`crate::internals`]).
+    #[doc(hidden)]
     pub fn model(&self) -> &Model<F, RHO, N, M> {
         &self.config.model
     }

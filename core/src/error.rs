@@ -8,6 +8,7 @@ use core::fmt;
 /// [`crate::Controller::set_reference`] and [`crate::Gains::from_poles`]).
 /// Nothing is built or changed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ConfigError {
     /// `T` is not finite or not strictly positive, or so small that
     /// `T^ρ/ρ!` underflows in the scalar type.
@@ -76,6 +77,7 @@ impl core::error::Error for ConfigError {}
 /// Why the identification certificate was refused; the controller then stays
 /// in its safe state until [`crate::Controller::restart_excitation`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Refusal {
     /// The regression matrix 𝒵₀ is numerically rank deficient (e.g. constant
     /// excitation): `rank` of `columns` = 2ρ + 2.
@@ -128,6 +130,7 @@ impl core::error::Error for Refusal {}
 /// What was wrong with one sample. The sample did not enter the window and
 /// the output of that sample is the configured safe action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum SampleFault {
     /// `y` was NaN or ±∞.
     NonFinite,

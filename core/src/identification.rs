@@ -28,7 +28,7 @@
 //! f32) makes the factor non-finite, and the window is refused; it never
 //! yields a β̂.
 
-use crate::{ConfigError, Real, Refusal, Sign};
+use crate::{ConfigError, Mode, Real, Refusal, Settings, Sign};
 
 /// Thresholds under which the identified β̂ is accepted (validated from
 /// [`crate::Settings`]).
@@ -60,7 +60,78 @@ pub(crate) struct Acceptance<F> {
 /// for the window to fix the sign of β (a normal tail of 3e-5).
 pub(crate) const SIGN_STANDARD_ERRORS: f64 = 4.0;
 
+/// The prior on β: |β| in [β_min, β_max] and, if declared, its sign.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Prior<F> {
+    pub(crate) beta_min: F,
+    /// +∞ when not given.
+    pub(crate) beta_max: F,
+    pub(crate) sign: Option<Sign>,
+    /// Robust mode (which needs a declared sign and a finite β_max).
+    pub(crate) robust: bool,
+}
+
+impl<F: Real> Prior<F> {
+    /// β_min finite and > 0; β_max, if given, finite and above β_min;
+    /// robust mode with a sign and a β_max.
+    pub(crate) fn from_settings(s: &Settings<F>) -> Result<Self, ConfigError> {
+        if !(s.beta_min.is_finite() && s.beta_min > F::zero()) {
+            return Err(ConfigError::BetaMin);
+        }
+        if s.beta_max
+            .is_some_and(|b| !(b.is_finite() && b > s.beta_min))
+        {
+            return Err(ConfigError::Prior);
+        }
+        let robust = s.mode == Mode::Robust;
+        if robust && (s.beta_sign.is_none() || s.beta_max.is_none()) {
+            return Err(ConfigError::Prior);
+        }
+        Ok(Self {
+            beta_min: s.beta_min,
+            beta_max: s.beta_max.unwrap_or(F::infinity()),
+            sign: s.beta_sign,
+            robust,
+        })
+    }
+
+    /// Robust mode: the signed β of the prior's safe side (sign·β_max) that
+    /// a refused window starts from; `None` in paper mode.
+    pub(crate) fn robust_start(&self) -> Option<F> {
+        match (self.robust, self.sign) {
+            (true, Some(Sign::Negative)) => Some(-self.beta_max),
+            (true, _) => Some(self.beta_max),
+            (false, _) => None,
+        }
+    }
+}
+
 impl<F: Real> Acceptance<F> {
+    /// The settings' thresholds with the prior, for a regression of
+    /// `unknowns` = 2ρ + 2 columns; `min_samples` = l + ρ + 2, the shortest
+    /// window.
+    pub(crate) fn from_settings(
+        s: &Settings<F>,
+        prior: &Prior<F>,
+        unknowns: usize,
+        min_samples: usize,
+    ) -> Result<Self, ConfigError> {
+        let acc = Self {
+            rank_tolerance: s
+                .rank_tolerance
+                .unwrap_or_else(|| F::from_f64(200.0 * unknowns as f64) * F::epsilon()),
+            max_error_bound: s.max_error_bound,
+            y_resolution: s.y_resolution,
+            beta_min: prior.beta_min,
+            beta_max: prior.beta_max,
+            require_sign: prior.robust,
+            beta_sign: prior.sign,
+            max_excitation_samples: s.max_excitation_samples,
+        };
+        acc.validate(min_samples)?;
+        Ok(acc)
+    }
+
     /// Checks the thresholds; `min_samples` = l + ρ + 2, the shortest
     /// window.
     pub(crate) fn validate(&self, min_samples: usize) -> Result<(), ConfigError> {
@@ -82,6 +153,7 @@ impl<F: Real> Acceptance<F> {
 /// The data-quality certificate computed when the excitation window
 /// completes. Available through [`crate::Controller::certificate`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct Certificate<F> {
     /// Numerical rank of 𝒵₀ (the differenced regression matrix; the rank is
     /// the same as the paper's 𝒵₀).
@@ -132,9 +204,8 @@ impl<F: Real> Certificate<F> {
     /// standard deviation. It does not include the errors-in-variables bias
     /// that noise in the lagged outputs adds (it shrinks β̂ toward 0), nor
     /// the paper's O(T) model error; robust mode's sign test at 4 standard
-    /// errors leaves room for the former. Checked against the truth by
-    /// `tests/robust_certificate.rs` (2-standard-error coverage 0.925 over
-    /// 200 seeds).
+    /// errors leaves room for the former. Its coverage is checked against
+    /// the truth by `tests/robust_certificate.rs`.
     pub fn beta_std_error(&self) -> F {
         self.beta_variance.root()
     }

@@ -2,7 +2,7 @@
 //! (paper §IV and Theorem 1, extended by a reference), the gains, the
 //! actuator limits and the safe action (set through [`crate::Settings`]).
 
-use crate::{ConfigError, Real};
+use crate::{ConfigError, Real, Settings};
 use nalgebra::Complex;
 
 /// The gains K of the linear law v = K·(ξ̂ − ξ_ref) + y_ref^(ρ); `K[i]`
@@ -12,6 +12,13 @@ use nalgebra::Complex;
 pub struct Gains<F, const RHO: usize>(pub [F; RHO]);
 
 impl<F: Real, const RHO: usize> Gains<F, RHO> {
+    /// The settings' gains: exactly ρ finite values.
+    pub(crate) fn from_settings(s: &Settings<F>) -> Result<Self, ConfigError> {
+        let g = Self(s.gain_array::<RHO>()?);
+        g.validate()?;
+        Ok(g)
+    }
+
     /// Checks that every gain is finite.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.0.iter().all(|k| k.is_finite()) {
@@ -100,6 +107,25 @@ impl<F: Real, const RHO: usize> Default for Reference<F, RHO> {
 }
 
 impl<F: Real, const RHO: usize> Reference<F, RHO> {
+    /// The settings' reference: empty (regulation to 0) or ρ + 1 finite
+    /// values.
+    pub(crate) fn from_settings(s: &Settings<F>) -> Result<Self, ConfigError> {
+        let r = match s.reference.len() {
+            0 => Self::default(),
+            n if n == RHO + 1 => {
+                let mut xi = [F::zero(); RHO];
+                xi.copy_from_slice(&s.reference[..RHO]);
+                Self {
+                    xi,
+                    feedforward: s.reference[RHO],
+                }
+            }
+            _ => return Err(ConfigError::Reference),
+        };
+        r.validate()?;
+        Ok(r)
+    }
+
     /// A constant set-point y_ref (derivatives zero).
     pub fn setpoint(y: F) -> Self {
         let mut r = Self::default();
@@ -133,6 +159,29 @@ pub(crate) struct Limits<F> {
 }
 
 impl<F: Real> Limits<F> {
+    /// The settings' limits; the initial input defaults to 0 clamped into
+    /// them.
+    pub(crate) fn from_settings(s: &Settings<F>) -> Result<Self, ConfigError> {
+        let u_initial = s.u_initial.unwrap_or_else(|| {
+            // Plain comparisons: NaN limits are refused by `validate`.
+            if F::zero() < s.u_min {
+                s.u_min
+            } else if F::zero() > s.u_max {
+                s.u_max
+            } else {
+                F::zero()
+            }
+        });
+        let limits = Self {
+            u_min: s.u_min,
+            u_max: s.u_max,
+            rate: s.rate_limit,
+            u_initial,
+        };
+        limits.validate()?;
+        Ok(limits)
+    }
+
     /// Checks `u_min < u_max` (no NaN), the rate and the initial input.
     pub(crate) fn validate(&self) -> Result<(), ConfigError> {
         let rate_ok = self.rate.is_none_or(|r| r.is_finite() && r > F::zero());
@@ -147,6 +196,26 @@ impl<F: Real> Limits<F> {
     }
 }
 
+/// Plausibility bounds on y: a sample outside `[y_min, y_max]` is rejected.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct OutputBounds<F> {
+    pub(crate) y_min: F,
+    pub(crate) y_max: F,
+}
+
+impl<F: Real> OutputBounds<F> {
+    /// `y_min < y_max` (infinite allowed, NaN not).
+    pub(crate) fn from_settings(s: &Settings<F>) -> Result<Self, ConfigError> {
+        if s.y_min.is_nan() || s.y_max.is_nan() || s.y_min >= s.y_max {
+            return Err(ConfigError::OutputBounds);
+        }
+        Ok(Self {
+            y_min: s.y_min,
+            y_max: s.y_max,
+        })
+    }
+}
+
 /// What the controller outputs when it cannot compute a control (rejected or
 /// missed sample, window refilling, anomaly, refused identification).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -155,4 +224,15 @@ pub(crate) enum SafeAction<F> {
     Hold,
     /// Apply this fixed u (inside the limits; the rate limit still applies).
     Fixed(F),
+}
+
+impl<F: Real> SafeAction<F> {
+    /// Hold, or a finite fixed u inside the limits.
+    pub(crate) fn from_settings(s: &Settings<F>) -> Result<Self, ConfigError> {
+        match s.safe_u {
+            None => Ok(Self::Hold),
+            Some(u) if u.is_finite() && u >= s.u_min && u <= s.u_max => Ok(Self::Fixed(u)),
+            Some(_) => Err(ConfigError::SafeOutput),
+        }
+    }
 }

@@ -204,9 +204,35 @@ pub(crate) struct ObserverModel<F, const N: usize> {
 }
 
 impl<F: Real, const N: usize> ObserverModel<F, N> {
+    /// Robust mode's settings checked (`alpha_drift` finite and > 0,
+    /// `forgetting_time` > 2T, `dither_amplitude` finite and ≥ 0,
+    /// `dither_hold` ≥ 1, `beta_accuracy` finite and > 0,
+    /// `exploration_time` finite and ≥ 0; checked in either mode) and the
+    /// constants derived from them and from the prior.
+    pub(crate) fn from_settings(
+        st: &crate::Settings<F>,
+        prior: &crate::identification::Prior<F>,
+    ) -> Result<Self, crate::ConfigError> {
+        let ok = st.alpha_drift.is_finite()
+            && st.alpha_drift > F::zero()
+            && st.forgetting_time.is_finite()
+            && st.forgetting_time > F::from_f64(2.0) * st.sample_period
+            && st.dither_amplitude.is_finite()
+            && st.dither_amplitude >= F::zero()
+            && st.dither_hold >= 1
+            && st.beta_accuracy.is_finite()
+            && st.beta_accuracy > F::zero()
+            && st.exploration_time.is_finite()
+            && st.exploration_time >= F::zero();
+        if !ok {
+            return Err(crate::ConfigError::Robust);
+        }
+        Ok(Self::new(st, prior.beta_max))
+    }
+
     /// From the validated settings and the prior's upper bound (+∞ for
     /// none; robust mode always has one).
-    pub(crate) fn new(st: &crate::Settings<F>, beta_max: F) -> Self {
+    fn new(st: &crate::Settings<F>, beta_max: F) -> Self {
         let t = st.sample_period.to_f64();
         let rho = N - 1;
         let mut t_pow = [F::zero(); N];

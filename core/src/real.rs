@@ -1,36 +1,60 @@
 //! The scalar type the controller computes in.
 
-/// A floating-point scalar: `f32` or `f64`.
+/// A floating-point scalar: `f32` or `f64` (sealed: no other type can
+/// implement it).
 ///
 /// Construction-time quantities are computed in `f64` and converted once with
 /// [`Real::from_f64`]; the per-sample path uses only `+ − ×`, comparisons and
 /// (during excitation) division, and `ln` and `sqrt` in the tails of the
 /// Gaussian excitation; `sqrt` and division in the certificate, once per window.
 pub trait Real:
-    num_traits::Float + Default + core::fmt::Debug + core::fmt::Display + Send + Sync + 'static
+    sealed::Sealed
+    + num_traits::Float
+    + Default
+    + core::fmt::Debug
+    + core::fmt::Display
+    + Send
+    + Sync
+    + 'static
 {
-    /// 0, as a constant (for constant initializers).
-    const ZERO: Self;
     /// Rounds an `f64` to this type (nearest).
     fn from_f64(x: f64) -> Self;
     /// Widens to `f64` (exact).
     fn to_f64(self) -> f64;
-    /// Converts an integer (exact below 2^24 in f32), without going through
-    /// `f64` (software arithmetic on a single-precision FPU).
-    fn from_u32(x: u32) -> Self;
-    /// |x| by clearing the sign bit (`core`'s inline `abs`; num-traits'
-    /// `abs` goes through a libm call in `no_std` builds).
-    fn fabs(self) -> Self;
-    /// √x, correctly rounded (as IEEE 754 `sqrt`): √(±0) = ±0, √(+∞) = +∞,
-    /// NaN for x < 0 and for NaN. `f32`: computed inline, bit by bit in
-    /// integer arithmetic (fdlibm's algorithm; 25 fixed iterations, no
-    /// call and no data-dependent loop), because libm's `sqrtf` is a
-    /// software call on the Cortex-M4F anyway and a call forces its callers
-    /// to save floating-point registers. `f64`: libm's `sqrt`.
-    fn root(self) -> Self;
-    /// 1/n! from a constant table (n ≤ 16; 0 beyond): no conversion and no
-    /// division at run time.
-    fn inv_factorial(n: usize) -> Self;
+}
+
+/// The helpers the core's arithmetic needs beyond [`Real`]'s public
+/// conversions. The module is private, so no type outside this crate can
+/// implement [`Real`], and the helpers are not part of the public API.
+pub(crate) mod sealed {
+    /// See the module.
+    pub trait Sealed: Sized + Copy {
+        /// 0, as a constant (for constant initializers).
+        const ZERO: Self;
+        /// Converts an integer (exact below 2^24 in f32), without going
+        /// through `f64` (software arithmetic on a single-precision FPU).
+        fn from_u32(x: u32) -> Self;
+        /// |x| by clearing the sign bit (`core`'s inline `abs`; num-traits'
+        /// `abs` goes through a libm call in `no_std` builds).
+        fn fabs(self) -> Self;
+        /// √x, correctly rounded (as IEEE 754 `sqrt`): √(±0) = ±0,
+        /// √(+∞) = +∞, NaN for x < 0 and for NaN. `f32` on a core without
+        /// a hardware square root: computed inline, bit by bit in integer
+        /// arithmetic ([`super::sqrt_f32_integer`]: no call, no
+        /// data-dependent loop), because a call forces its callers to save
+        /// floating-point registers. `f64`: libm's `sqrt`.
+        fn root(self) -> Self;
+        /// 1/n! from a constant table (n ≤ 16; 0 beyond): no conversion and
+        /// no division at run time.
+        fn inv_factorial(n: usize) -> Self;
+    }
+}
+
+/// √x as the controller computes it ([`sealed::Sealed::root`]): for tests
+/// of the firmware's square root on the host.
+#[doc(hidden)]
+pub fn root<F: Real>(x: F) -> F {
+    x.root()
 }
 
 /// 1/n!, n = 0..=16, in f64 (evaluated at compile time).
@@ -59,15 +83,11 @@ const INV_FACTORIAL_F32: [f32; 17] = {
 /// `e_sqrtf.c` in round-to-nearest, with the subnormal normalization done
 /// by `leading_zeros` instead of a loop.
 ///
-/// Design note: a reciprocal-square-root Newton estimate in f32 made exact
-/// by u64 integer correction is about twice as fast on x86-64 (f32
-/// hand-over 2,639 instead of 5,058 instructions), but inlined on
-/// thumbv7em at opt-level "s" it grew the step's code to 8.9 KB and its
-/// stack to 368 B (`scripts/instructions.sh` and `scripts/footprint.sh` on
-/// that variant, which was not kept). This 32-bit loop keeps both small.
+/// A 32-bit integer loop, because it keeps the step's code and stack small
+/// on thumbv7em (docs/decisions.md: the Newton variant that was not kept).
 ///
 /// Public (hidden) so that the host tests check the code the firmware runs:
-/// on hosts `Real::root` uses the hardware instruction instead.
+/// on hosts the controller's root is the hardware instruction instead.
 #[doc(hidden)]
 #[inline(always)]
 pub fn sqrt_f32_integer(x: f32) -> f32 {
@@ -128,11 +148,9 @@ pub fn sqrt_f32_integer(x: f32) -> f32 {
 /// The crate's one use of `unsafe`, audited: three register-to-register
 /// instructions (VMOV in, VSQRT.F32, VMOV out) that touch no memory and no
 /// stack and leave the condition flags alone (VSQRT sets only FPSCR's
-/// cumulative exception bits). The reason, measured (scripts/target.sh,
-/// f32 ρ = 2, m = 3): with the thirteen integer roots of the certificate
-/// the hand-over sample is 6,212 thumb instructions (size build, opt-level
-/// "s"); with VSQRT, in the speed build (opt-level 3), it is 990 (README,
-/// "On an emulated Cortex-M4F and Cortex-M7", keeps the current figures).
+/// cumulative exception bits). The reason: the certificate's thirteen
+/// integer roots are most of the hand-over sample's cost on the M4F
+/// (docs/performance.md, "vsqrt", measured by scripts/target.sh).
 #[cfg(all(feature = "vsqrt", target_arch = "arm", target_abi = "eabihf"))]
 #[allow(unsafe_code)]
 #[inline(always)]
@@ -171,8 +189,7 @@ fn sqrt_f32(x: f32) -> f32 {
 /// x86-64 with SSE2: SQRTSS; AArch64 with NEON: FSQRT), as `f64` uses
 /// libm's `sqrt` everywhere. Correctly rounded like the integer root, so
 /// the results are the same bits (scripts/target.sh compares the host's
-/// run with the Cortex-M4F's); the host then measures the controller's own
-/// cost rather than the integer root's, which it would run in no firmware.
+/// run with the Cortex-M4F's).
 #[cfg(all(
     not(all(feature = "vsqrt", target_arch = "arm", target_abi = "eabihf")),
     any(
@@ -186,7 +203,6 @@ fn sqrt_f32(x: f32) -> f32 {
 }
 
 impl Real for f32 {
-    const ZERO: Self = 0.0;
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
         x as f32
@@ -195,6 +211,10 @@ impl Real for f32 {
     fn to_f64(self) -> f64 {
         self as f64
     }
+}
+
+impl sealed::Sealed for f32 {
+    const ZERO: Self = 0.0;
     #[inline(always)]
     fn from_u32(x: u32) -> Self {
         x as f32
@@ -214,7 +234,6 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
-    const ZERO: Self = 0.0;
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
         x
@@ -223,6 +242,10 @@ impl Real for f64 {
     fn to_f64(self) -> f64 {
         self
     }
+}
+
+impl sealed::Sealed for f64 {
+    const ZERO: Self = 0.0;
     #[inline(always)]
     fn from_u32(x: u32) -> Self {
         f64::from(x)

@@ -10,11 +10,11 @@
 use core::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 #[cfg(target_arch = "arm")]
 use cortex_m as _; // provides the single-core critical-section implementation
-use ddfl_core::{Gains, PaperController, Phase, Settings, Shared};
+use ddfl_core::{ControllerR2M3, Gains, Phase, Settings, Shared};
 use ddfl_ffi as _; // the panic handler
 
 /// The paper's shape, ρ = 2, m = 3, in f32 (the M4F's FPU).
-type Ddfl = PaperController<f32>;
+type Ddfl = ControllerR2M3<f32>;
 
 /// The controller, shared between the interrupt and the main loop.
 static CONTROLLER: Shared<f32, 2, 3, 3> = Shared::new();

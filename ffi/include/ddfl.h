@@ -49,12 +49,15 @@ extern "C" {
 #define DDFL_E_MODEL (-21)          /* the estimator could not be formed */
 #define DDFL_E_PRIOR (-22)          /* beta_max <= beta_min, or robust mode without beta_sign/beta_max */
 #define DDFL_E_ROBUST (-23)         /* alpha_drift, forgetting_time, beta_accuracy, exploration_time, dither_* invalid */
+#define DDFL_E_OTHER (-24)          /* a configuration error newer than this header */
 
 /* Phases (ddfl_status_*.phase). */
 #define DDFL_PHASE_EXCITING 0
 #define DDFL_PHASE_RUNNING 1
 #define DDFL_PHASE_RECOVERING 2
 #define DDFL_PHASE_REFUSED 3
+/* A phase, refusal or fault value newer than this header. */
+#define DDFL_UNKNOWN 99
 
 /* Configuration. Start from ddfl_*_config_default(), then set fields. */
 #define DDFL_CONFIG_FIELDS(F)                                                  \

@@ -18,6 +18,10 @@ pub const DDFL_E_UNINIT: i32 = -3;
 /// beta_sign) has an unknown value.
 pub const DDFL_E_FIELD: i32 = -4;
 
+/// A phase, refusal or fault that this ABI does not name (the core's status
+/// enums are `#[non_exhaustive]`).
+pub const DDFL_UNKNOWN: i32 = 99;
+
 /// The error code of a configuration error (−10 … −23).
 pub fn config_error_code(e: ConfigError) -> i32 {
     -10 - match e {
@@ -35,6 +39,8 @@ pub fn config_error_code(e: ConfigError) -> i32 {
         ConfigError::Model => 11,
         ConfigError::Prior => 12,
         ConfigError::Robust => 13,
+        // A variant newer than this ABI: the generic field error's range.
+        _ => 14,
     }
 }
 
@@ -228,8 +234,8 @@ pub fn from_settings<F: Real>(s: &Settings<F>) -> DdflConfig<F> {
         y_resolution: s.y_resolution,
         rank_tolerance: s.rank_tolerance.unwrap_or(F::zero()),
         mode: match s.mode {
-            Mode::Paper => 0,
             Mode::Robust => 1,
+            _ => 0,
         },
         beta_max: s.beta_max.unwrap_or(F::zero()),
         alpha_drift: s.alpha_drift,
@@ -328,8 +334,10 @@ fn status<F: Real, const RHO: usize, const N: usize, const M: usize>(
                 Refusal::ExcitationTimeout => 6,
                 Refusal::SignUncertain => 7,
                 Refusal::OutsidePrior => 8,
+                _ => DDFL_UNKNOWN,
             },
         ),
+        _ => (DDFL_UNKNOWN, 0),
     };
     let mut st = DdflStatus {
         u: c.last_input(),
@@ -356,6 +364,7 @@ fn status<F: Real, const RHO: usize, const N: usize, const M: usize>(
             Some(SampleFault::Implausible) => 2,
             Some(SampleFault::Missed) => 3,
             Some(SampleFault::Anomaly) => 4,
+            Some(_) => DDFL_UNKNOWN,
         };
         if let Some(e) = o.estimate {
             st.has_estimate = 1;

@@ -108,6 +108,24 @@ pub fn run_shape(
     }
 }
 
+/// One measured call: `step` (or `step_missed`) out of line, as a C
+/// caller or an interrupt handler calls it. The measured code is then this
+/// function's, whatever the probe loop around it compiles to (inlined into
+/// the loop, the step's code and the count depended on the loop's register
+/// allocation, by up to ten instructions from one build to the next).
+#[inline(never)]
+fn step_once<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: usize>(
+    ctl: &mut ddfl_core::Controller<F, RHO, N, M>,
+    y: F,
+    missed: bool,
+) -> ddfl_core::Output<F, RHO> {
+    if missed {
+        ctl.step_missed()
+    } else {
+        ctl.step(y)
+    }
+}
+
 /// Runs the probe for one shape (`robust`: robust mode with the declared
 /// sign and the prior [0.2, 20]); `timed(f)` runs `f` and returns its cost.
 pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: usize>(
@@ -116,9 +134,8 @@ pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: 
     stream: Stream,
     mut timed: impl FnMut(&mut dyn FnMut()) -> u32,
 ) -> ProbeResult {
-    use ddfl_core::{
-        chain_a_bar, chain_b_bar, Controller, Gains, Mode, Phase, SampleFault, Settings, Sign,
-    };
+    use ddfl_core::internals::{chain_a_bar, chain_b_bar};
+    use ddfl_core::{Controller, Gains, Mode, Phase, SampleFault, Settings, Sign};
     let t = 0.02f64;
     // Closed-loop poles at −2, −3, …
     let mut poles = [0.0f64; RHO];
@@ -178,13 +195,7 @@ pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: 
         };
         let missed = k % 97 == 96;
         let mut out = None;
-        let cost = timed(&mut || {
-            out = Some(if missed {
-                ctl.step_missed()
-            } else {
-                ctl.step(core::hint::black_box(y))
-            })
-        });
+        let cost = timed(&mut || out = Some(step_once(&mut ctl, core::hint::black_box(y), missed)));
         let Some(out) = out else { break };
         // The sample that ends the excitation certifies (accepted or not);
         // in robust mode the next one starts the filter (the hand-over's
@@ -207,6 +218,7 @@ pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: 
             Some(SampleFault::Implausible) => 2,
             Some(SampleFault::Missed) => 3,
             Some(SampleFault::Anomaly) => 4,
+            Some(_) => 5,
         };
         fnv(&mut r.hash, &out.u.to_f64().to_bits().to_le_bytes());
         fnv(&mut r.hash, &[phase as u8, fault]);

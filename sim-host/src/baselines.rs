@@ -13,7 +13,7 @@
 
 use crate::controllers::{PhaseTag, SampledController, StepReport};
 use crate::plant::{Truth, MAX_PART};
-use ddfl_core::{chain_a_bar, chain_b_bar};
+use ddfl_core::internals::{chain_a_bar, chain_b_bar};
 use nalgebra::{DMatrix, DVector};
 use std::time::Instant;
 

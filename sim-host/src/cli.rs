@@ -197,50 +197,22 @@ fn run_scenario(file: &Path, out: &Path) -> Result<()> {
         serde_json::to_string_pretty(&json)?,
     )?;
     print!("{}", case_table(&sc.name, &results));
+    if let Some(note) = sc.oracle_note() {
+        println!("{note}");
+    }
     let dir = stage.commit()?;
     println!("wrote {}", dir.display());
     Ok(())
 }
 
-/// The columns of `sweep.csv`, one row per (value, seed).
-pub const SWEEP_COLUMNS: [&str; 14] = [
-    "value",
-    "seed",
-    "beta_hat",
-    "beta_true",
-    "beta_rel_error",
-    "refused",
-    "diverged",
-    "xi_norm_max_last_third",
-    "chatter",
-    "u_abs_max",
-    "xi_norm_final",
-    "xi_error_median",
-    "alpha_error_median",
-    "beta_error_bound",
-];
-
 fn write_sweep_csv(path: &Path, runs: &[(f64, u64, crate::metrics::Metrics)]) -> Result<()> {
     let mut w = csv::Writer::from_path(path)?;
-    w.write_record(SWEEP_COLUMNS)?;
-    let e = |x: f64| format!("{x:e}");
-    for (v, seed, m) in runs {
-        w.write_record([
-            e(*v),
-            seed.to_string(),
-            e(m.beta_hat),
-            e(m.beta_true),
-            e(((m.beta_hat - m.beta_true) / m.beta_true).abs()),
-            m.refused.to_string(),
-            m.diverged.to_string(),
-            e(m.xi_norm_max_last_third),
-            e(m.chatter),
-            e(m.u_abs_max),
-            e(m.xi_norm_final),
-            e(m.xi_error_median),
-            e(m.alpha_error_median),
-            e(m.beta_error_bound),
-        ])?;
+    for (value, seed, metrics) in runs {
+        w.serialize(crate::rows::SweepRow {
+            value: *value,
+            seed: *seed,
+            metrics,
+        })?;
     }
     w.flush()?;
     Ok(())
@@ -288,7 +260,7 @@ fn run_sweep(file: &Path, over: SweepParam, values: &[f64], seeds: u64, out: &Pa
     let results: Vec<(f64, crate::metrics::Metrics)> =
         runs.into_iter().map(|(v, _, m)| (v, m)).collect();
     let med = |v: f64, f: fn(&crate::metrics::Metrics) -> f64| {
-        crate::metrics::median(
+        crate::metrics::median_skipping_nonfinite(
             results
                 .iter()
                 .filter(|(x, _)| *x == v)

@@ -132,10 +132,8 @@ struct ShapeKeys {
 }
 
 /// Robust mode's reconstruction window when `m` is left out: m = ρ + 1, the
-/// shortest, whose delay is least. With the conservative prior of robust
-/// mode, longer windows were worse on the paper's plant (σ = 1e-4, 20
-/// seeds: m = 3 kept every run bounded, m = 6, 10 and 16 each diverged in 9;
-/// README, "Measurement noise").
+/// shortest, whose delay is least (it only starts the filter; longer
+/// windows were worse: docs/decisions.md).
 pub fn robust_default_m(rho: usize) -> usize {
     rho + 1
 }
@@ -156,7 +154,7 @@ impl<'de> serde::Deserialize<'de> for DdflSpec {
         let m = match (keys.m, settings.mode) {
             (Some(m), _) => m,
             (None, ddfl_core::Mode::Robust) => robust_default_m(keys.rho),
-            (None, ddfl_core::Mode::Paper) => {
+            (None, _) => {
                 return Err(D::Error::custom(
                     "controller.m: required in paper mode (robust mode chooses m = rho + 1)",
                 ))
@@ -267,6 +265,7 @@ fn config_error(e: ConfigError, spec: &DdflSpec) -> String {
         ConfigError::Model => "m",
         ConfigError::Prior => "beta_max/beta_sign/mode",
         ConfigError::Robust => "alpha_drift/forgetting_time/dither_amplitude/dither_hold",
+        _ => "settings",
     };
     format!("controller.{field}: {e}")
 }
@@ -299,6 +298,9 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Ddfl<F, RHO, N, 
             Phase::Running => PhaseTag::Running,
             Phase::Recovering => PhaseTag::Recovering,
             Phase::Refused(_) => PhaseTag::Refused,
+            // A phase this simulator does not know yet: shown as refused
+            // (the safe side for the reports).
+            _ => PhaseTag::Refused,
         };
         let handover = self.was_exciting && phase != PhaseTag::Exciting;
         self.was_exciting = phase == PhaseTag::Exciting;

@@ -21,5 +21,6 @@ pub mod reliability;
 pub mod replay;
 pub mod report;
 pub mod reproduce;
+pub mod rows;
 pub mod sampled_loop;
 pub mod scenario;

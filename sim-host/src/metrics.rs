@@ -34,8 +34,26 @@ impl Timing {
     }
 }
 
-/// Median of finite values (NaN if none).
-pub fn median(mut v: Vec<f64>) -> f64 {
+/// The median over all runs, a diverged run (non-finite value) counting
+/// as +∞ — so the median is ∞ when half of the runs or more diverged.
+pub fn median_nonfinite_as_inf(mut v: Vec<f64>) -> f64 {
+    for x in v.iter_mut() {
+        if !x.is_finite() {
+            *x = f64::INFINITY;
+        }
+    }
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// The median of the finite values only, non-finite ones dropped (NaN if
+/// none is finite): for per-sample errors, where a non-finite value means
+/// "no estimate here", not "worse than any".
+pub fn median_skipping_nonfinite(mut v: Vec<f64>) -> f64 {
     v.retain(|x| x.is_finite());
     if v.is_empty() {
         return f64::NAN;
@@ -115,6 +133,12 @@ impl Metrics {
         self.beta_law.is_finite() && self.beta_law * self.beta_true <= 0.0
     }
 
+    /// |β̂ − β|/|β| at the end of the run (β the plant's, at the final
+    /// state; NaN without β̂ or β).
+    pub fn beta_rel_error(&self) -> f64 {
+        ((self.beta_hat - self.beta_true) / self.beta_true).abs()
+    }
+
     /// Of a trace of a plant with `n_eta` internal states.
     pub fn of(trace: &Trace, n_eta: usize) -> Self {
         let rho = trace.rho;
@@ -188,8 +212,8 @@ impl Metrics {
             m.eta_norm_max_last_half = f64::INFINITY;
             m.chatter = f64::INFINITY;
         }
-        m.xi_error_median = median(xi_err);
-        m.alpha_error_median = median(alpha_err);
+        m.xi_error_median = median_skipping_nonfinite(xi_err);
+        m.alpha_error_median = median_skipping_nonfinite(alpha_err);
         for phase in PhaseTag::ALL {
             let ns: Vec<u64> = r
                 .iter()

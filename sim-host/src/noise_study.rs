@@ -10,39 +10,14 @@
 
 use crate::baselines::Adrc;
 use crate::controllers::{DdflSpec, Scalar};
-use crate::metrics::{median, Metrics};
+use crate::metrics::{median_nonfinite_as_inf, median_skipping_nonfinite, Metrics};
 
-/// The median over all runs, a diverged run (non-finite value) counting
-/// as +∞ — so the median is ∞ when half of the runs or more diverged.
-pub fn median_all(mut v: Vec<f64>) -> f64 {
-    for x in v.iter_mut() {
-        if !x.is_finite() {
-            *x = f64::INFINITY;
-        }
-    }
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => v[n / 2],
-        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
-    }
-}
 use crate::plants::BetaPerturbation;
 use crate::sampled_loop::Quantization;
 use crate::scenario::{BaselineSpec, PlantSpec, Scenario, SimulationSpec};
 use ddfl_core::{Mode, Sign};
 use rayon::prelude::*;
 use serde::Serialize;
-
-/// The value after `flag` on the command line (`--seeds 400`), for the
-/// study's examples; `None` without the flag. Panics on a value that is
-/// not a non-negative integer.
-pub fn flag_u64(flag: &str) -> Option<u64> {
-    let args: Vec<String> = std::env::args().collect();
-    let i = args.iter().position(|a| a == flag)?;
-    let value = args.get(i + 1).and_then(|v| v.parse::<u64>().ok());
-    Some(value.unwrap_or_else(|| panic!("{flag} N: a non-negative integer")))
-}
 
 /// The noise levels of the study (σ of white noise on y).
 pub const SIGMAS: [f64; 4] = [0.0, 1e-4, 1e-3, 1e-2];
@@ -150,7 +125,7 @@ pub fn scenario(case: u8, who: Contender, sensor: Sensor, seed: u64) -> Scenario
         ..SimulationSpec::default()
     };
     s.baselines = BaselineSpec {
-        oracle: false,
+        oracle: Some(false),
         adrc_omega_o: None,
         adrc_b0: None,
     };
@@ -259,7 +234,7 @@ pub fn cell(case: u8, who: Contender, sensor: Sensor, seeds: u64) -> Cell {
             .iter()
             .filter(|m| m.refused || m.beta_from_prior)
             .count(),
-        band: median_all(
+        band: median_nonfinite_as_inf(
             runs.iter()
                 .map(|m| {
                     if m.diverged {
@@ -270,7 +245,7 @@ pub fn cell(case: u8, who: Contender, sensor: Sensor, seeds: u64) -> Cell {
                 })
                 .collect(),
         ),
-        chatter: median_all(
+        chatter: median_nonfinite_as_inf(
             runs.iter()
                 .map(|m| if m.diverged { f64::INFINITY } else { m.chatter })
                 .collect(),
@@ -278,7 +253,7 @@ pub fn cell(case: u8, who: Contender, sensor: Sensor, seeds: u64) -> Cell {
         beta_error_median: if errs.is_empty() {
             f64::NAN
         } else {
-            median(errs.clone())
+            median_skipping_nonfinite(errs.clone())
         },
         beta_error_p95: percentile(errs.clone(), 0.95),
         beta_error_max: errs.iter().copied().fold(f64::NAN, f64::max),

@@ -2,7 +2,7 @@
 //! f32 against f64 accuracy over the sampling-time sweep.
 
 use crate::controllers::Scalar;
-use crate::metrics::{median, Metrics};
+use crate::metrics::{median_skipping_nonfinite, Metrics};
 use crate::plants::BetaPerturbation;
 use crate::reproduce::{sweep_scenario, BETA_NOMINAL, SWEEP_T};
 use crate::sampled_loop::{Injection, Trace};
@@ -252,12 +252,12 @@ pub fn precision(seeds: u64) -> Vec<PrecisionPoint> {
                 runs.iter().filter(|(_, b)| b.refusal.is_none()).collect();
             PrecisionPoint {
                 t,
-                beta_error_f64: median(
+                beta_error_f64: median_skipping_nonfinite(
                     runs.iter()
                         .map(|(a, _)| (a.beta_hat - BETA_NOMINAL).abs())
                         .collect(),
                 ),
-                beta_error_f32: median(
+                beta_error_f32: median_skipping_nonfinite(
                     ok.iter()
                         .map(|(_, b)| (b.beta_hat - BETA_NOMINAL).abs())
                         .collect(),
@@ -270,10 +270,18 @@ pub fn precision(seeds: u64) -> Vec<PrecisionPoint> {
                     .iter()
                     .map(|(_, b)| b.beta_error_bound)
                     .fold(0.0, f64::max),
-                xi_error_f64: median(runs.iter().map(|(a, _)| a.xi_error_median).collect()),
-                xi_error_f32: median(ok.iter().map(|(_, b)| b.xi_error_median).collect()),
-                alpha_error_f64: median(runs.iter().map(|(a, _)| a.alpha_error_median).collect()),
-                alpha_error_f32: median(ok.iter().map(|(_, b)| b.alpha_error_median).collect()),
+                xi_error_f64: median_skipping_nonfinite(
+                    runs.iter().map(|(a, _)| a.xi_error_median).collect(),
+                ),
+                xi_error_f32: median_skipping_nonfinite(
+                    ok.iter().map(|(_, b)| b.xi_error_median).collect(),
+                ),
+                alpha_error_f64: median_skipping_nonfinite(
+                    runs.iter().map(|(a, _)| a.alpha_error_median).collect(),
+                ),
+                alpha_error_f32: median_skipping_nonfinite(
+                    ok.iter().map(|(_, b)| b.alpha_error_median).collect(),
+                ),
                 f32_refused: runs.len() - ok.len(),
                 seeds: runs.len(),
                 per_seed: runs

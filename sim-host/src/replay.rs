@@ -123,34 +123,18 @@ pub fn replay(log_path: &Path, spec: Option<DdflSpec>, out_path: &Path) -> Resul
     {
         let mut w =
             csv::Writer::from_path(&tmp).with_context(|| format!("writing {}", tmp.display()))?;
-        let mut header: Vec<String> = vec![
-            "t".into(),
-            "y".into(),
-            "u_applied".into(),
-            "u_commanded".into(),
-            "phase".into(),
-            "beta_hat".into(),
-        ];
-        header.extend((1..=rho).map(|i| format!("xi{i}_hat")));
-        header.extend(["alpha_hat".into(), "fault".into()]);
-        w.write_record(&header)?;
-        let opt = |v: Option<f64>| v.map(|x| format!("{x:e}")).unwrap_or_default();
         for s in &samples {
-            let (commanded, rep) = ctl
+            let (u_commanded, report) = ctl
                 .replay(s.y, s.u)
                 .ok_or_else(|| anyhow!("controller cannot replay"))?;
-            let mut row = vec![
-                format!("{}", s.t),
-                opt(s.y),
-                format!("{:e}", s.u),
-                format!("{commanded:e}"),
-                rep.phase.map(|p| p.as_str()).unwrap_or("").to_string(),
-                opt(rep.beta_hat),
-            ];
-            row.extend((0..rho).map(|i| opt(rep.xi_hat.map(|x| x[i]))));
-            row.push(opt(rep.alpha_hat));
-            row.push(rep.fault.map(|f| format!("{f:?}")).unwrap_or_default());
-            w.write_record(&row)?;
+            w.serialize(crate::rows::ReplayRow {
+                t: s.t,
+                y: s.y,
+                u_applied: s.u,
+                u_commanded,
+                report,
+                rho,
+            })?;
         }
         w.flush()?;
     }

@@ -4,7 +4,7 @@
 //! half-written.
 
 use crate::metrics::Metrics;
-use crate::reproduce::{Reproduction, SweepPoint};
+use crate::reproduce::{Reproduction, SweepPoint, SWEEP_SEEDS};
 use crate::sampled_loop::Trace;
 use crate::scenario::{Role, RunResult};
 use anyhow::{Context, Result};
@@ -60,42 +60,16 @@ impl Drop for Staging {
     }
 }
 
-/// Writes a trace as CSV: t, y (true), y_meas, u, ξ, η, α, β, ξ̂, α̂, β̂,
-/// phase, fault.
+/// Writes a trace as CSV, one [`crate::rows::TraceRow`] per sample.
 pub fn write_trace_csv(path: &Path, trace: &Trace, n_eta: usize) -> Result<()> {
-    let rho = trace.rho;
     let mut w =
         csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
-    let mut header: Vec<String> = vec!["t".into(), "y".into(), "y_meas".into(), "u".into()];
-    header.extend((1..=rho).map(|i| format!("xi{i}")));
-    header.extend((1..=n_eta).map(|i| format!("eta{i}")));
-    header.extend(["alpha".into(), "beta".into()]);
-    header.extend((1..=rho).map(|i| format!("xi{i}_hat")));
-    header.extend([
-        "alpha_hat".into(),
-        "beta_hat".into(),
-        "phase".into(),
-        "fault".into(),
-    ]);
-    w.write_record(&header)?;
-    let opt = |v: Option<f64>| v.map(|x| format!("{x:e}")).unwrap_or_default();
-    for r in &trace.records {
-        let mut row: Vec<String> = vec![
-            format!("{}", r.t),
-            format!("{:e}", r.y_true),
-            opt(r.y_meas),
-            format!("{:e}", r.rep.u),
-        ];
-        row.extend(r.truth.xi[..rho].iter().map(|x| format!("{x:e}")));
-        row.extend(r.truth.eta[..n_eta].iter().map(|x| format!("{x:e}")));
-        row.push(format!("{:e}", r.truth.alpha));
-        row.push(format!("{:e}", r.truth.beta));
-        row.extend((0..rho).map(|i| opt(r.rep.xi_hat.map(|x| x[i]))));
-        row.push(opt(r.rep.alpha_hat));
-        row.push(opt(r.rep.beta_hat));
-        row.push(r.rep.phase.map(|p| p.as_str()).unwrap_or("").into());
-        row.push(r.rep.fault.map(|f| format!("{f:?}")).unwrap_or_default());
-        w.write_record(&row)?;
+    for record in &trace.records {
+        w.serialize(crate::rows::TraceRow {
+            record,
+            rho: trace.rho,
+            n_eta,
+        })?;
     }
     w.flush()?;
     Ok(())
@@ -140,9 +114,6 @@ fn bounds(series: &[Series], log: (bool, bool)) -> ((f64, f64), (f64, f64)) {
 }
 
 /// A compact tick label: 3 significant digits, scientific when small/large.
-/// On a log axis only the decades and their 2× and 5× multiples are
-/// labelled ([`log_tick`]), so that labels of 8e-3, 9e-3 and 0.01 do not
-/// run into each other.
 fn tick(v: f64) -> String {
     if v == 0.0 {
         return "0".into();
@@ -157,20 +128,37 @@ fn tick(v: f64) -> String {
     }
 }
 
-/// [`tick`] on a log axis: empty except at 1, 2 and 5 × 10^k.
-fn log_tick(v: f64) -> String {
-    if !(v.is_finite() && v > 0.0) {
-        return String::new();
+/// The grid of a log axis over [lo, hi]: the labelled (bold) lines and the
+/// light ones. Up to 3 decades: labels at 1, 2 and 5 × 10^k and light lines
+/// at every integer multiple; up to 8 decades: labels at each decade and
+/// light lines at the multiples; beyond: a label every
+/// ⌈decades/8⌉ decades and light lines at the other decades. Every decade
+/// in range thus has a label or a light line, and labels never crowd.
+fn log_grid(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let decades = (k1 - k0).max(1);
+    let step = ((decades + 7) / 8).max(1);
+    let (mut bold, mut light) = (Vec::new(), Vec::new());
+    for k in k0..=k1 {
+        let p = 10f64.powi(k);
+        for m in 1..=9 {
+            let v = m as f64 * p;
+            if !(lo..=hi).contains(&v) {
+                continue;
+            }
+            let labelled = if decades <= 3 {
+                matches!(m, 1 | 2 | 5)
+            } else {
+                m == 1 && (k - k0) % step == 0
+            };
+            if labelled {
+                bold.push(v);
+            } else if decades <= 8 || m == 1 {
+                light.push(v);
+            }
+        }
     }
-    let mantissa = v / 10f64.powf(v.log10().floor());
-    if [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .any(|m| (mantissa - m).abs() < 1e-6 * m)
-    {
-        tick(v)
-    } else {
-        String::new()
-    }
+    (bold, light)
 }
 
 /// Draws an SVG line chart (log axes optional).
@@ -190,8 +178,8 @@ pub fn chart(
             ch.configure_mesh()
                 .x_desc(labels.0)
                 .y_desc(labels.1)
-                .x_label_formatter(&|v| if log.0 { log_tick(*v) } else { tick(*v) })
-                .y_label_formatter(&|v| if log.1 { log_tick(*v) } else { tick(*v) })
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
                 .draw()?;
             for s in series {
                 let pts: Vec<(f64, f64)> = s
@@ -218,6 +206,20 @@ pub fn chart(
                 .draw()?;
         }};
     }
+    let logx = || {
+        let (bold, light) = log_grid(x0, x1);
+        (x0..x1)
+            .log_scale()
+            .with_key_points(bold)
+            .with_light_points(light)
+    };
+    let logy = || {
+        let (bold, light) = log_grid(y0, y1);
+        (y0..y1)
+            .log_scale()
+            .with_key_points(bold)
+            .with_light_points(light)
+    };
     let mut builder = ChartBuilder::on(&root);
     builder
         .caption(title, ("sans-serif", 22))
@@ -226,11 +228,9 @@ pub fn chart(
         .y_label_area_size(70);
     match log {
         (false, false) => draw!(builder.build_cartesian_2d(x0..x1, y0..y1)?),
-        (false, true) => draw!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?),
-        (true, false) => draw!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?),
-        (true, true) => {
-            draw!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?)
-        }
+        (false, true) => draw!(builder.build_cartesian_2d(x0..x1, logy())?),
+        (true, false) => draw!(builder.build_cartesian_2d(logx(), y0..y1)?),
+        (true, true) => draw!(builder.build_cartesian_2d(logx(), logy())?),
     }
     root.present()?;
     Ok(())
@@ -363,7 +363,164 @@ const GREEN_: RGBColor = RGBColor(44, 160, 44);
 const RED_: RGBColor = RGBColor(214, 39, 40);
 const PURPLE_: RGBColor = RGBColor(148, 103, 189);
 
-/// Writes every file of the reproduction into `stage`.
+/// A curve of a reproduction figure: legend, colour, markers, and its
+/// points taken from the reproduction.
+type Curve = (
+    &'static str,
+    RGBColor,
+    bool,
+    fn(&Reproduction) -> Vec<(f64, f64)>,
+);
+
+/// A figure of the reproduction: file, title, axis labels, log axes and
+/// curves. [`write_reproduction`] draws every entry of `FIGURES`.
+struct Figure {
+    file: &'static str,
+    title: fn() -> String,
+    axes: (&'static str, &'static str),
+    log: (bool, bool),
+    curves: &'static [Curve],
+}
+
+/// A trace's (t, f(record)) points: the ddfl run of case `i` (0: case 1).
+fn case_points(
+    rep: &Reproduction,
+    i: usize,
+    f: impl Fn(&crate::sampled_loop::Record) -> f64,
+) -> Vec<(f64, f64)> {
+    rep.cases[i]
+        .ddfl()
+        .trace
+        .records
+        .iter()
+        .map(|r| (r.t, f(r)))
+        .collect()
+}
+
+/// The (T, f(point)) points of the sampling-time sweep with perturbation
+/// `pert` ("none" or "0.3sin").
+fn sweep_points(rep: &Reproduction, pert: &str, f: fn(&SweepPoint) -> f64) -> Vec<(f64, f64)> {
+    rep.sweep
+        .iter()
+        .filter(|p| p.perturbation == pert)
+        .map(|p| (p.t, f(p)))
+        .collect()
+}
+
+/// ‖ξ‖ of a record of the paper's plant (ρ = 2).
+fn xi_norm(r: &crate::sampled_loop::Record) -> f64 {
+    crate::metrics::norm(&r.truth.xi[..2])
+}
+
+/// The reproduction's figures.
+const FIGURES: &[Figure] = &[
+    Figure {
+        file: "fig_internal_states.svg",
+        title: || "Internal states (case 1): convergence to the Van der Pol limit cycle".into(),
+        axes: ("t (s)", "eta"),
+        log: (false, false),
+        curves: &[
+            ("eta1", BLUE_, false, |r| {
+                case_points(r, 0, |x| x.truth.eta[0])
+            }),
+            ("eta2", ORANGE_, false, |r| {
+                case_points(r, 0, |x| x.truth.eta[1])
+            }),
+        ],
+    },
+    Figure {
+        file: "fig_phase_portrait.svg",
+        title: || "Phase portrait of the internal states".into(),
+        axes: ("eta1", "eta2"),
+        log: (false, false),
+        curves: &[
+            ("case 1", BLUE_, false, |r| eta_portrait(r, 0)),
+            ("case 2", ORANGE_, false, |r| eta_portrait(r, 1)),
+        ],
+    },
+    Figure {
+        file: "fig_xi_case1_vs_case2.svg",
+        title: || "Controllable states: case 1 (alpha depends on eta) vs case 2".into(),
+        axes: ("t (s)", "xi"),
+        log: (false, false),
+        curves: &[
+            ("xi1 case 1", BLUE_, false, |r| {
+                case_points(r, 0, |x| x.truth.xi[0])
+            }),
+            ("xi2 case 1", ORANGE_, false, |r| {
+                case_points(r, 0, |x| x.truth.xi[1])
+            }),
+            ("xi1 case 2", GREEN_, false, |r| {
+                case_points(r, 1, |x| x.truth.xi[0])
+            }),
+            ("xi2 case 2", RED_, false, |r| {
+                case_points(r, 1, |x| x.truth.xi[1])
+            }),
+        ],
+    },
+    Figure {
+        file: "fig_xi_norm.svg",
+        title: || "||xi||: an O(T) neighbourhood (case 1) vs convergence to 0 (case 2)".into(),
+        axes: ("t (s)", "||xi||"),
+        log: (false, true),
+        curves: &[
+            ("case 1", BLUE_, false, |r| case_points(r, 0, xi_norm)),
+            ("case 2", GREEN_, false, |r| case_points(r, 1, xi_norm)),
+        ],
+    },
+    Figure {
+        file: "fig_beta_error_vs_T.svg",
+        title: || format!("|beta - beta_hat| against T (median of {SWEEP_SEEDS} seeds)"),
+        axes: ("T (s)", "|beta - beta_hat|"),
+        log: (true, true),
+        curves: &[
+            ("delta_beta = 0", RED_, true, |r| {
+                sweep_points(r, "none", |p| p.beta_error_median)
+            }),
+            ("delta_beta = 0.3 sin xi1", PURPLE_, true, |r| {
+                sweep_points(r, "0.3sin", |p| p.beta_error_median)
+            }),
+        ],
+    },
+    Figure {
+        file: "fig_reconstruction_error_vs_T.svg",
+        title: || {
+            format!(
+                "Reconstruction errors against T (median over the closed loop, {SWEEP_SEEDS} seeds)"
+            )
+        },
+        axes: ("T (s)", "error"),
+        log: (true, true),
+        curves: &[
+            ("||xi - xi_hat|| case 2", BLUE_, true, |r| {
+                sweep_points(r, "none", |p| p.xi_error_median)
+            }),
+            ("|alpha - alpha_hat| case 2", GREEN_, true, |r| {
+                sweep_points(r, "none", |p| p.alpha_error_median)
+            }),
+            ("||xi - xi_hat|| case 1", ORANGE_, true, |r| {
+                sweep_points(r, "0.3sin", |p| p.xi_error_median)
+            }),
+            ("|alpha - alpha_hat| case 1", RED_, true, |r| {
+                sweep_points(r, "0.3sin", |p| p.alpha_error_median)
+            }),
+        ],
+    },
+];
+
+/// (η₁, η₂) along the ddfl run of case `i`.
+fn eta_portrait(rep: &Reproduction, i: usize) -> Vec<(f64, f64)> {
+    rep.cases[i]
+        .ddfl()
+        .trace
+        .records
+        .iter()
+        .map(|r| (r.truth.eta[0], r.truth.eta[1]))
+        .collect()
+}
+
+/// Writes every file of the reproduction into `stage`: the traces, the
+/// figures (one table, `FIGURES`), the noise study and `summary.json`.
 pub fn write_reproduction(stage: &Staging, rep: &Reproduction) -> Result<()> {
     for c in &rep.cases {
         for r in &c.results {
@@ -374,173 +531,19 @@ pub fn write_reproduction(stage: &Staging, rep: &Reproduction) -> Result<()> {
             )?;
         }
     }
-    let tr = |i: usize| &rep.cases[i].ddfl().trace;
-    let pts = |t: &Trace, f: &dyn Fn(&crate::sampled_loop::Record) -> f64| -> Vec<(f64, f64)> {
-        t.records.iter().map(|r| (r.t, f(r))).collect()
-    };
-    let c1 = tr(0);
-    let c2 = tr(1);
-    chart(
-        &stage.path("fig_internal_states.svg"),
-        "Internal states (case 1): convergence to the Van der Pol limit cycle",
-        ("t (s)", "eta"),
-        &[
-            Series {
-                name: "eta1",
-                points: pts(c1, &|r| r.truth.eta[0]),
-                color: BLUE_,
-                markers: false,
-            },
-            Series {
-                name: "eta2",
-                points: pts(c1, &|r| r.truth.eta[1]),
-                color: ORANGE_,
-                markers: false,
-            },
-        ],
-        (false, false),
-    )?;
-    chart(
-        &stage.path("fig_phase_portrait.svg"),
-        "Phase portrait of the internal states",
-        ("eta1", "eta2"),
-        &[
-            Series {
-                name: "case 1",
-                points: c1
-                    .records
-                    .iter()
-                    .map(|r| (r.truth.eta[0], r.truth.eta[1]))
-                    .collect(),
-                color: BLUE_,
-                markers: false,
-            },
-            Series {
-                name: "case 2",
-                points: c2
-                    .records
-                    .iter()
-                    .map(|r| (r.truth.eta[0], r.truth.eta[1]))
-                    .collect(),
-                color: ORANGE_,
-                markers: false,
-            },
-        ],
-        (false, false),
-    )?;
-    chart(
-        &stage.path("fig_xi_case1_vs_case2.svg"),
-        "Controllable states: case 1 (alpha depends on eta) vs case 2",
-        ("t (s)", "xi"),
-        &[
-            Series {
-                name: "xi1 case 1",
-                points: pts(c1, &|r| r.truth.xi[0]),
-                color: BLUE_,
-                markers: false,
-            },
-            Series {
-                name: "xi2 case 1",
-                points: pts(c1, &|r| r.truth.xi[1]),
-                color: ORANGE_,
-                markers: false,
-            },
-            Series {
-                name: "xi1 case 2",
-                points: pts(c2, &|r| r.truth.xi[0]),
-                color: GREEN_,
-                markers: false,
-            },
-            Series {
-                name: "xi2 case 2",
-                points: pts(c2, &|r| r.truth.xi[1]),
-                color: RED_,
-                markers: false,
-            },
-        ],
-        (false, false),
-    )?;
-    let xin =
-        |r: &crate::sampled_loop::Record| (r.truth.xi[0].powi(2) + r.truth.xi[1].powi(2)).sqrt();
-    chart(
-        &stage.path("fig_xi_norm.svg"),
-        "||xi||: an O(T) neighbourhood (case 1) vs convergence to 0 (case 2)",
-        ("t (s)", "||xi||"),
-        &[
-            Series {
-                name: "case 1",
-                points: pts(c1, &xin),
-                color: BLUE_,
-                markers: false,
-            },
-            Series {
-                name: "case 2",
-                points: pts(c2, &xin),
-                color: GREEN_,
-                markers: false,
-            },
-        ],
-        (false, true),
-    )?;
-    let sweep = |pert: &str, f: fn(&SweepPoint) -> f64| -> Vec<(f64, f64)> {
-        rep.sweep
+    for f in FIGURES {
+        let series: Vec<Series> = f
+            .curves
             .iter()
-            .filter(|p| p.perturbation == pert)
-            .map(|p| (p.t, f(p)))
-            .collect()
-    };
-    chart(
-        &stage.path("fig_beta_error_vs_T.svg"),
-        "|beta - beta_hat| against T (median of 5 seeds)",
-        ("T (s)", "|beta - beta_hat|"),
-        &[
-            Series {
-                name: "delta_beta = 0",
-                points: sweep("none", |p| p.beta_error_median),
-                color: RED_,
-                markers: true,
-            },
-            Series {
-                name: "delta_beta = 0.3 sin xi1",
-                points: sweep("0.3sin", |p| p.beta_error_median),
-                color: PURPLE_,
-                markers: true,
-            },
-        ],
-        (true, true),
-    )?;
-    chart(
-        &stage.path("fig_reconstruction_error_vs_T.svg"),
-        "Reconstruction errors against T (median over the closed loop, 5 seeds)",
-        ("T (s)", "error"),
-        &[
-            Series {
-                name: "||xi - xi_hat|| case 2",
-                points: sweep("none", |p| p.xi_error_median),
-                color: BLUE_,
-                markers: true,
-            },
-            Series {
-                name: "|alpha - alpha_hat| case 2",
-                points: sweep("none", |p| p.alpha_error_median),
-                color: GREEN_,
-                markers: true,
-            },
-            Series {
-                name: "||xi - xi_hat|| case 1",
-                points: sweep("0.3sin", |p| p.xi_error_median),
-                color: ORANGE_,
-                markers: true,
-            },
-            Series {
-                name: "|alpha - alpha_hat| case 1",
-                points: sweep("0.3sin", |p| p.alpha_error_median),
-                color: RED_,
-                markers: true,
-            },
-        ],
-        (true, true),
-    )?;
+            .map(|(name, color, markers, points)| Series {
+                name,
+                points: points(rep),
+                color: *color,
+                markers: *markers,
+            })
+            .collect();
+        chart(&stage.path(f.file), &(f.title)(), f.axes, &series, f.log)?;
+    }
     write_noise_study(stage, &rep.noise)?;
     let summary = summary_json(rep);
     std::fs::write(
@@ -555,7 +558,7 @@ pub fn write_reproduction(stage: &Staging, rep: &Reproduction) -> Result<()> {
 /// 1e-5 on the log axis; a median over diverged runs is infinite and not
 /// drawn).
 pub fn write_noise_study(stage: &Staging, cells: &[crate::noise_study::Cell]) -> Result<()> {
-    use crate::noise_study::{table, Contender, Sensor};
+    use crate::noise_study::{table, Contender, Sensor, DURATION, SEEDS};
     std::fs::write(stage.path("noise_study.md"), table(cells))?;
     let curve = |case: u8, who: Contender, f: &dyn Fn(&crate::noise_study::Cell) -> f64| {
         let mut pts: Vec<(f64, f64)> = cells
@@ -578,13 +581,13 @@ pub fn write_noise_study(stage: &Staging, cells: &[crate::noise_study::Cell]) ->
     for (file, title, ylabel, f) in [
         (
             "fig_noise_band.svg",
-            "Noise study, case 1: band (median max ||xi|| over the last third, 20 seeds)",
+            format!("Noise study, case 1: band (median max ||xi|| over the last third, {SEEDS} seeds)"),
             "band",
             (&|c: &crate::noise_study::Cell| c.band) as &dyn Fn(&crate::noise_study::Cell) -> f64,
         ),
         (
             "fig_noise_chatter.svg",
-            "Noise study, case 1: chatter (median RMS of u(k) - u(k-1), last third)",
+            format!("Noise study, case 1: chatter (median RMS of u(k) - u(k-1), last third, {SEEDS} seeds)"),
             "chatter",
             &|c: &crate::noise_study::Cell| c.chatter,
         ),
@@ -600,7 +603,7 @@ pub fn write_noise_study(stage: &Staging, cells: &[crate::noise_study::Cell]) ->
             .collect();
         chart(
             &stage.path(file),
-            title,
+            &title,
             ("noise sigma on y (0 drawn at 1e-5)", ylabel),
             &series,
             (true, true),
@@ -617,7 +620,9 @@ pub fn write_noise_study(stage: &Staging, cells: &[crate::noise_study::Cell]) ->
         .collect();
     chart(
         &stage.path("fig_noise_beta_error.svg"),
-        "Noise study, case 2: median |beta_hat - beta|/beta at 30 s (20 seeds)",
+        &format!(
+            "Noise study, case 2: median |beta_hat - beta|/beta at {DURATION} s ({SEEDS} seeds)"
+        ),
         ("noise sigma on y (0 drawn at 1e-5)", "relative error"),
         &beta,
         (true, true),

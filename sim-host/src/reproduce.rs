@@ -1,7 +1,7 @@
 //! The paper reproduction: cases 1 and 2 with the baselines, and the
 //! sampling-time sweep of the β and reconstruction errors.
 
-use crate::metrics::{loglog_slope, median, Metrics};
+use crate::metrics::{loglog_slope, median_skipping_nonfinite, Metrics};
 use crate::plants::BetaPerturbation;
 use crate::scenario::{PlantSpec, Role, RunResult, Scenario};
 use rayon::prelude::*;
@@ -86,7 +86,7 @@ pub fn sweep_scenario(perturbation: BetaPerturbation, t: f64, seed: u64) -> Scen
         1
     };
     let mut s = Scenario::paper_case(case, t, seed);
-    s.baselines.oracle = false;
+    s.baselines.oracle = Some(false);
     s.baselines.adrc_omega_o = None;
     if let PlantSpec::Paper {
         perturbation: p, ..
@@ -130,10 +130,14 @@ pub fn sweep(perturbation: BetaPerturbation, ts: &[f64], seeds: u64) -> Vec<Swee
                     "0.3sin"
                 },
                 t,
-                beta_error_median: median(beta_errors.clone()),
-                xi_error_median: median(ms.iter().map(|m| m.xi_error_median).collect()),
-                alpha_error_median: median(ms.iter().map(|m| m.alpha_error_median).collect()),
-                xi_norm_max_last_third: median(
+                beta_error_median: median_skipping_nonfinite(beta_errors.clone()),
+                xi_error_median: median_skipping_nonfinite(
+                    ms.iter().map(|m| m.xi_error_median).collect(),
+                ),
+                alpha_error_median: median_skipping_nonfinite(
+                    ms.iter().map(|m| m.alpha_error_median).collect(),
+                ),
+                xi_norm_max_last_third: median_skipping_nonfinite(
                     ms.iter().map(|m| m.xi_norm_max_last_third).collect(),
                 ),
                 beta_errors,

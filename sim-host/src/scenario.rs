@@ -163,9 +163,12 @@ impl Default for SimulationSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BaselineSpec {
-    /// Oracle feedback linearization.
-    #[serde(default = "yes")]
-    pub oracle: bool,
+    /// Oracle feedback linearization, which needs the plant's α and β.
+    /// `None` (the default): run it when the plant gives them, and say so
+    /// when it does not ([`Scenario::oracle_note`]); `Some(true)`: required
+    /// (an error without them); `Some(false)`: off.
+    #[serde(default)]
+    pub oracle: Option<bool>,
     /// ADRC observer bandwidth (rad/s); `None` = no ADRC.
     #[serde(default = "default_omega")]
     pub adrc_omega_o: Option<f64>,
@@ -177,9 +180,6 @@ pub struct BaselineSpec {
     pub adrc_b0: Option<f64>,
 }
 
-fn yes() -> bool {
-    true
-}
 fn default_omega() -> Option<f64> {
     Some(50.0)
 }
@@ -190,7 +190,7 @@ fn default_duration() -> f64 {
 impl Default for BaselineSpec {
     fn default() -> Self {
         Self {
-            oracle: true,
+            oracle: None,
             adrc_omega_o: default_omega(),
             adrc_b0: None,
         }
@@ -221,7 +221,7 @@ pub struct Scenario {
 /// What a controller is in a scenario: the one under test or a baseline.
 /// Output files and reports are named by it, never by position.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum Role {
     /// The ddfl controller under test.
     Ddfl,
@@ -301,7 +301,7 @@ impl Scenario {
             ));
         }
         let (plant, z0) = self.plant.build()?;
-        if self.baselines.oracle && !plant.has_truth() {
+        if self.baselines.oracle == Some(true) && !plant.has_truth() {
             return Err(
                 "baselines.oracle: the oracle needs plant.alpha and plant.beta (or set oracle = false)"
                     .into(),
@@ -396,6 +396,24 @@ impl Scenario {
         self.controller.build().map(|_| ())
     }
 
+    /// Whether the oracle baseline runs: as configured, or by default when
+    /// the plant gives α and β.
+    pub fn oracle_runs(&self) -> Result<bool, String> {
+        Ok(match self.baselines.oracle {
+            Some(on) => on,
+            None => self.plant.build()?.0.has_truth(),
+        })
+    }
+
+    /// A note for the output when the default oracle baseline does not run
+    /// because the plant gives no α and β.
+    pub fn oracle_note(&self) -> Option<&'static str> {
+        let missing = self.baselines.oracle.is_none() && self.oracle_runs() == Ok(false);
+        missing.then_some(
+            "note: no oracle baseline: the plant gives no alpha and beta (plant.alpha, plant.beta)",
+        )
+    }
+
     /// The loop options.
     pub fn loop_options(&self) -> LoopOptions {
         let sim = &self.simulation;
@@ -444,7 +462,7 @@ impl Scenario {
     /// carries its [`Role`]).
     pub fn run_all(&self) -> Result<Vec<RunResult>, String> {
         let mut out = vec![self.run_ddfl()?];
-        if self.baselines.oracle {
+        if self.oracle_runs()? {
             out.push(self.run_with(Role::Oracle, &mut Oracle::new(self.controller.gains()))?);
         }
         if let Some(w) = self.baselines.adrc_omega_o {

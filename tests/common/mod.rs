@@ -2,7 +2,8 @@
 //! estimator assumes, and a batch reference of the paper's β̂.
 #![allow(dead_code)]
 
-use ddfl::core_ctl::{Controller, Gains, Model, Phase, Real, Settings};
+use ddfl::core_ctl::internals::Model;
+use ddfl::core_ctl::{Controller, Gains, Phase, Real, Settings};
 use nalgebra::{DMatrix, DVector, SMatrix};
 
 /// The exact discrete chain-of-integrators plant with constant α: x(k+1) =
@@ -233,4 +234,74 @@ pub fn tmp_dir(tag: &str) -> std::path::PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
+}
+
+/// The target directory cargo uses for the `ffi/` workspace.
+pub fn ffi_target_dir(ffi: &std::path::Path) -> std::path::PathBuf {
+    let out = std::process::Command::new(env!("CARGO"))
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--manifest-path",
+        ])
+        .arg(ffi.join("Cargo.toml"))
+        .output()
+        .expect("cargo metadata runs");
+    assert!(out.status.success(), "cargo metadata failed");
+    let meta: serde_json::Value = serde_json::from_slice(&out.stdout).expect("metadata is JSON");
+    std::path::PathBuf::from(
+        meta["target_directory"]
+            .as_str()
+            .expect("metadata names the target directory"),
+    )
+}
+
+/// Builds `ffi/` (its own workspace) as a host staticlib and returns the
+/// path of `libddfl_ffi.a`, where cargo says the target directory is
+/// (`CARGO_TARGET_DIR` is honoured).
+pub fn ffi_staticlib() -> std::path::PathBuf {
+    let ffi = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("ffi");
+    let status = std::process::Command::new(env!("CARGO"))
+        .args(["build", "--release", "--manifest-path"])
+        .arg(ffi.join("Cargo.toml"))
+        .status()
+        .expect("cargo runs");
+    assert!(status.success(), "building ddfl-ffi failed");
+    ffi_target_dir(&ffi).join("release/libddfl_ffi.a")
+}
+
+/// Compiles the C program `src` against the C ABI (header and staticlib
+/// `lib`) with the host gcc, `-Wall -Wextra -Werror` and the README's link
+/// line plus `extra`, runs it, and asserts that it exits 0 with "ok" as its
+/// last line. Returns its output.
+pub fn run_c_program(src: &std::path::Path, lib: &std::path::Path, extra: &[&str]) -> String {
+    let include = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("ffi/include");
+    let exe = src.with_extension(format!("{}exe", extra.len()));
+    let gcc = std::process::Command::new("gcc")
+        .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-O2", "-I"])
+        .arg(include)
+        .arg(src)
+        .arg(lib)
+        .arg("-lm")
+        .args(extra)
+        .arg("-o")
+        .arg(&exe)
+        .output()
+        .expect("gcc runs");
+    assert!(
+        gcc.status.success(),
+        "gcc {extra:?} failed:\n{}",
+        String::from_utf8_lossy(&gcc.stderr)
+    );
+    let run = std::process::Command::new(&exe)
+        .output()
+        .expect("the C program runs");
+    let stdout = String::from_utf8_lossy(&run.stdout).into_owned();
+    assert!(
+        run.status.success() && stdout.lines().last() == Some("ok"),
+        "the C program failed ({extra:?}):\n{stdout}"
+    );
+    stdout
 }

@@ -1,7 +1,6 @@
 //! A plant typed into a scenario file: the right-hand sides, the output and
-//! (optionally) α and β as expressions, parsed once before the run with
-//! [exmex](https://crates.io/crates/exmex) (MIT OR Apache-2.0) and evaluated
-//! at every RK4 stage.
+//! (optionally) α and β as expressions, parsed once before the run
+//! ([`Expression`]) and evaluated at every RK4 stage.
 //!
 //! ```toml
 //! [plant]
@@ -30,7 +29,6 @@
 //! (during the run) a value that turns non-finite.
 
 use crate::plant::{Plant, Truth, MAX_PART};
-use exmex::prelude::*;
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
@@ -39,7 +37,7 @@ pub const FUNCTIONS: [&str; 11] = [
     "sin", "cos", "tan", "exp", "ln", "sqrt", "abs", "tanh", "atan", "min", "max",
 ];
 
-/// Names exmex reads as constants; no state or parameter may take them.
+/// Names read as constants; no state or parameter may take them.
 const CONSTANTS: [&str; 7] = ["e", "E", "pi", "PI", "π", "tau", "TAU"];
 
 /// The `[plant]` table of an expression plant (`name = "expr"`).
@@ -67,116 +65,300 @@ pub struct ExprSpec {
     pub parameters: BTreeMap<String, f64>,
 }
 
-/// One parsed expression, ready for the per-stage evaluation: a plain
-/// variable is read directly; anything else is a tree of closures built
-/// from a postfix [`Program`] lowered from the validated tokens.
+/// The most value slots (states, u, t and parameters).
+const MAX_SLOTS: usize = 32;
+
+/// One expression of a plant, parsed and compiled for the per-stage
+/// evaluation.
 ///
-/// exmex is the parser of record: it parses every expression (its errors
-/// are the syntax errors reported), and at construction the tree is
-/// evaluated beside exmex's own evaluation at several points and must agree
-/// to rounding (and with the postfix program bit for bit). The tree exists
-/// for speed: exmex's evaluation costs about 85 ns per expression here
-/// (≈ 20 ns for a bare variable), which made the paper's plant 15.7× slower
-/// typed in than built in; the tree makes it 2.7–3.8× (`cargo run
-/// --release --example plant_speed`).
+/// Grammar (whitespace free): `expr = term (("+" | "-") term)*`,
+/// `term = unary (("*" | "/") unary)*`, `unary = ("-" | "+") unary | power`,
+/// `power = atom ("^" exponent)?`, `exponent = "-"* atom`,
+/// `atom = number | name | name "(" expr ("," expr)* ")" | "(" expr ")"`.
+/// So `-x^2` = −(x²), `2^-x` = 2^(−x), and a chain of powers (`a^b^c`) or a
+/// negated power after `/` (`a/-x^2`) is refused as ambiguous: readers
+/// coming from other tools disagree on them, so they need parentheses.
+///
+/// The expression is compiled to a tree of closures over the value slots
+/// (states, u, t, parameters), with constant subterms folded and `x^2`
+/// evaluated as `x·x` (what `powf(x, 2)` returns, correctly rounded). The
+/// tree is the only evaluator; `tests/expr_plant.rs` checks it against
+/// exmex and against direct Rust evaluation on random expressions and
+/// states.
+pub struct Expression {
+    compiled: Compiled,
+}
+
 enum Compiled {
     Slot(usize),
     Tree(Node),
 }
 
-impl std::fmt::Debug for Compiled {
+impl std::fmt::Debug for Expression {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Slot(i) => write!(f, "Slot({i})"),
-            Self::Tree(_) => f.write_str("Tree(..)"),
+        match &self.compiled {
+            Compiled::Slot(i) => write!(f, "Expression(slot {i})"),
+            Compiled::Tree(_) => f.write_str("Expression(tree)"),
         }
     }
 }
 
-impl Compiled {
+impl Expression {
+    /// Parses `src` with the variables `names` (slot i holds `names[i]`);
+    /// `field` prefixes the error (`plant.rhs[1]: column 5: …`).
+    pub fn parse(field: &str, src: &str, names: &[String]) -> Result<Self, String> {
+        let err = |msg: String| format!("{field}: {msg} in `{src}`");
+        let tokens = tokenize(src).map_err(err)?;
+        if tokens.is_empty() {
+            return Err(err("empty expression".into()));
+        }
+        let mut p = Parser {
+            tokens: &tokens,
+            pos: 0,
+            names,
+            end: src.len(),
+        };
+        let ast = p.expr().map_err(err)?;
+        if let Some((col, tok)) = p.peek() {
+            return Err(err(format!(
+                "column {}: unexpected {} after a complete expression",
+                col + 1,
+                tok.describe()
+            )));
+        }
+        let compiled = match ast {
+            Ast::Var(i) => Compiled::Slot(i),
+            ast => Compiled::Tree(lower(ast).into_node()),
+        };
+        Ok(Self { compiled })
+    }
+
+    /// The value at the slots `values` (NaN for a slot index beyond them).
     #[inline]
-    fn eval(&self, values: &[f64]) -> f64 {
-        match self {
-            Self::Slot(i) => values.get(*i).copied().unwrap_or(f64::NAN),
-            Self::Tree(t) => t(values),
+    pub fn eval(&self, values: &[f64]) -> f64 {
+        match &self.compiled {
+            Compiled::Slot(i) => values.get(*i).copied().unwrap_or(f64::NAN),
+            Compiled::Tree(t) => t(values),
         }
     }
 }
 
-/// The deepest evaluation stack a program may need.
-const MAX_DEPTH: usize = 32;
-
-/// The most value slots (states, u, t and parameters).
-const MAX_SLOTS: usize = 32;
-
-/// One instruction of a [`Program`] (postfix order).
-#[derive(Clone, Copy, Debug)]
-enum Instr {
+/// A parsed expression (before compilation).
+#[derive(Clone, Debug)]
+enum Ast {
     Num(f64),
     Var(usize),
-    Add,
-    Sub,
-    Mul,
-    Div,
-    Pow,
-    /// x^2 as x·x (exactly what powf(x, 2) returns, correctly rounded).
-    Square,
-    Neg,
-    Fn1(fn(f64) -> f64),
-    Min,
-    Max,
+    Neg(Box<Ast>),
+    Bin(char, Box<Ast>, Box<Ast>),
+    Call(usize, Vec<Ast>),
 }
 
-/// A postfix program with its verified stack depth and variable slots.
-#[derive(Debug)]
-struct Program {
-    code: Vec<Instr>,
+/// A recursive-descent parser over the tokens; every error carries the
+/// column of the token where it was found.
+struct Parser<'a> {
+    tokens: &'a [(usize, Token)],
+    pos: usize,
+    names: &'a [String],
+    /// The byte length of the source (the column of "end of expression").
+    end: usize,
 }
 
-impl Program {
-    /// Evaluates on the value slots. The depth and every slot were checked
-    /// when the program was built, so the stack never over- or underflows.
-    fn eval(&self, values: &[f64]) -> f64 {
-        let mut st = [0.0f64; MAX_DEPTH];
-        let mut sp = 0usize;
-        macro_rules! bin {
-            (|$a:ident, $b:ident| $e:expr) => {{
-                sp -= 1;
-                let ($a, $b) = (st[sp - 1], st[sp]);
-                st[sp - 1] = $e;
-            }};
+impl Parser<'_> {
+    fn peek(&self) -> Option<(usize, &Token)> {
+        self.tokens.get(self.pos).map(|(c, t)| (*c, t))
+    }
+
+    fn peek_op(&self) -> Option<char> {
+        match self.peek() {
+            Some((_, Token::Op(c))) => Some(*c),
+            _ => None,
         }
-        for ins in &self.code {
-            match *ins {
-                Instr::Num(v) => {
-                    st[sp] = v;
-                    sp += 1;
-                }
-                Instr::Var(i) => {
-                    st[sp] = values[i];
-                    sp += 1;
-                }
-                Instr::Neg => st[sp - 1] = -st[sp - 1],
-                Instr::Square => st[sp - 1] = st[sp - 1] * st[sp - 1],
-                Instr::Fn1(f) => st[sp - 1] = f(st[sp - 1]),
-                Instr::Add => bin!(|a, b| a + b),
-                Instr::Sub => bin!(|a, b| a - b),
-                Instr::Mul => bin!(|a, b| a * b),
-                Instr::Div => bin!(|a, b| a / b),
-                Instr::Pow => bin!(|a, b| a.powf(b)),
-                Instr::Min => bin!(|a, b| a.min(b)),
-                Instr::Max => bin!(|a, b| a.max(b)),
+    }
+
+    fn column(&self) -> usize {
+        self.peek().map_or(self.end, |(c, _)| c) + 1
+    }
+
+    fn expr(&mut self) -> Result<Ast, String> {
+        let mut a = self.term()?;
+        while let Some(c @ ('+' | '-')) = self.peek_op() {
+            self.pos += 1;
+            a = Ast::Bin(c, Box::new(a), Box::new(self.term()?));
+        }
+        Ok(a)
+    }
+
+    fn term(&mut self) -> Result<Ast, String> {
+        let mut a = self.unary()?;
+        while let Some(c @ ('*' | '/')) = self.peek_op() {
+            self.pos += 1;
+            if c == '/' && self.negated_power() {
+                return Err(format!(
+                    "column {}: write `/(-a^b)` with parentheses",
+                    self.column()
+                ));
             }
+            a = Ast::Bin(c, Box::new(a), Box::new(self.unary()?));
         }
-        st[0]
+        Ok(a)
+    }
+
+    /// Whether the next tokens are `-` operand `^`.
+    fn negated_power(&self) -> bool {
+        matches!(self.tokens.get(self.pos), Some((_, Token::Op('-'))))
+            && matches!(
+                self.tokens.get(self.pos + 1),
+                Some((_, Token::Ident(_) | Token::Number(_)))
+            )
+            && matches!(self.tokens.get(self.pos + 2), Some((_, Token::Op('^'))))
+    }
+
+    fn unary(&mut self) -> Result<Ast, String> {
+        match self.peek_op() {
+            Some('-') => {
+                self.pos += 1;
+                Ok(Ast::Neg(Box::new(self.unary()?)))
+            }
+            Some('+') => {
+                self.pos += 1;
+                self.unary()
+            }
+            _ => self.power(),
+        }
+    }
+
+    fn power(&mut self) -> Result<Ast, String> {
+        let base = self.atom()?;
+        if self.peek_op() != Some('^') {
+            return Ok(base);
+        }
+        self.pos += 1;
+        let mut negations = 0;
+        while self.peek_op() == Some('-') {
+            self.pos += 1;
+            negations += 1;
+        }
+        let mut exponent = self.atom()?;
+        if self.peek_op() == Some('^') {
+            return Err(format!(
+                "column {}: `a^b^c` is ambiguous; write (a^b)^c or a^(b^c)",
+                self.column()
+            ));
+        }
+        for _ in 0..negations {
+            exponent = Ast::Neg(Box::new(exponent));
+        }
+        Ok(Ast::Bin('^', Box::new(base), Box::new(exponent)))
+    }
+
+    fn atom(&mut self) -> Result<Ast, String> {
+        let col = self.column();
+        let Some((_, tok)) = self.peek() else {
+            return Err(format!(
+                "column {col}: the expression ends where an operand is expected"
+            ));
+        };
+        let tok = tok.clone();
+        self.pos += 1;
+        match tok {
+            Token::Number(v) => Ok(Ast::Num(v)),
+            Token::Op('(') => {
+                let inner = self.expr()?;
+                self.close(col)?;
+                Ok(inner)
+            }
+            Token::Ident(id) if self.peek_op() == Some('(') => {
+                let f = FUNCTIONS.iter().position(|f| *f == id).ok_or_else(|| {
+                    format!(
+                        "column {col}: unknown function `{id}` (functions: {})",
+                        FUNCTIONS.join(", ")
+                    )
+                })?;
+                self.pos += 1;
+                let mut args = vec![self.expr()?];
+                while self.peek_op() == Some(',') {
+                    self.pos += 1;
+                    args.push(self.expr()?);
+                }
+                self.close(col)?;
+                if args.len() != arity(f) {
+                    return Err(format!(
+                        "column {col}: `{}` takes {} argument(s), got {}",
+                        FUNCTIONS[f],
+                        arity(f),
+                        args.len()
+                    ));
+                }
+                Ok(Ast::Call(f, args))
+            }
+            Token::Ident(id) => match self.names.iter().position(|n| *n == id) {
+                Some(i) => Ok(Ast::Var(i)),
+                None => match id.as_str() {
+                    "e" | "E" => Ok(Ast::Num(std::f64::consts::E)),
+                    "pi" | "PI" | "π" => Ok(Ast::Num(std::f64::consts::PI)),
+                    "tau" | "TAU" => Ok(Ast::Num(std::f64::consts::TAU)),
+                    _ => Err(format!(
+                        "column {col}: unknown variable `{id}` (variables: {})",
+                        self.names.join(", ")
+                    )),
+                },
+            },
+            tok => Err(format!(
+                "column {col}: expected an operand, found {}",
+                tok.describe()
+            )),
+        }
+    }
+
+    /// The `)` that closes the `(` at column `open`.
+    fn close(&mut self, open: usize) -> Result<(), String> {
+        match self.peek() {
+            Some((_, Token::Op(')'))) => {
+                self.pos += 1;
+                Ok(())
+            }
+            Some((c, Token::Op(','))) => {
+                Err(format!("column {}: `,` outside a function call", c + 1))
+            }
+            Some((c, tok)) => Err(format!(
+                "column {}: expected `)` (for the `(` at column {open}), found {}",
+                c + 1,
+                tok.describe()
+            )),
+            None => Err(format!("column {open}: the parenthesis `(` is not closed")),
+        }
+    }
+}
+
+/// The number of arguments of function `index`.
+fn arity(index: usize) -> usize {
+    if matches!(FUNCTIONS[index], "min" | "max") {
+        2
+    } else {
+        1
+    }
+}
+
+/// The one-argument function `index` of [`FUNCTIONS`].
+fn function1(index: usize) -> fn(f64) -> f64 {
+    match FUNCTIONS[index] {
+        "sin" => f64::sin,
+        "cos" => f64::cos,
+        "tan" => f64::tan,
+        "exp" => f64::exp,
+        "ln" => f64::ln,
+        "sqrt" => f64::sqrt,
+        "abs" => f64::abs,
+        "tanh" => f64::tanh,
+        _ => f64::atan,
     }
 }
 
 /// A compiled expression node: a closure over the value slots.
 type Node = Box<dyn Fn(&[f64]) -> f64 + Send + Sync>;
 
-/// A leaf of the closure tree, kept apart so that binary nodes can read
-/// slots and constants directly instead of calling a child.
+/// A compiled subterm: slots and constants are kept apart so that binary
+/// nodes read them inline instead of calling a child closure.
 enum Leaf {
     Var(usize),
     Num(f64),
@@ -193,8 +375,8 @@ impl Leaf {
     }
 }
 
-/// A binary node with specialised leaves (slot or constant operands are
-/// read inline). `$op` is a `fn(f64, f64) -> f64`-shaped closure.
+/// A binary node with specialised leaves. `$op` is a
+/// `fn(f64, f64) -> f64`-shaped closure.
 macro_rules! binary {
     ($a:expr, $b:expr, $op:expr) => {{
         let op = $op;
@@ -221,250 +403,40 @@ fn unary(a: Leaf, op: fn(f64) -> f64) -> Leaf {
     }
 }
 
-impl Program {
-    /// The program as a tree of closures (the same operations in the same
-    /// order, so the same value bit for bit; constant subterms are folded).
-    fn to_closure(&self) -> Node {
-        let mut st: Vec<Leaf> = Vec::new();
-        for ins in &self.code {
-            let leaf = match *ins {
-                Instr::Num(c) => Leaf::Num(c),
-                Instr::Var(i) => Leaf::Var(i),
-                Instr::Neg => unary(st.pop().expect("verified depth"), |x| -x),
-                Instr::Square => unary(st.pop().expect("verified depth"), |x| x * x),
-                Instr::Fn1(f) => unary(st.pop().expect("verified depth"), f),
-                bin => {
-                    let b = st.pop().expect("verified depth");
-                    let a = st.pop().expect("verified depth");
-                    match bin {
-                        Instr::Add => binary!(a, b, |x: f64, y: f64| x + y),
-                        Instr::Sub => binary!(a, b, |x: f64, y: f64| x - y),
-                        Instr::Mul => binary!(a, b, |x: f64, y: f64| x * y),
-                        Instr::Div => binary!(a, b, |x: f64, y: f64| x / y),
-                        Instr::Pow => binary!(a, b, |x: f64, y: f64| x.powf(y)),
-                        Instr::Min => binary!(a, b, |x: f64, y: f64| x.min(y)),
-                        _ => binary!(a, b, |x: f64, y: f64| x.max(y)),
-                    }
-                }
-            };
-            st.push(leaf);
-        }
-        st.pop().expect("verified: one value").into_node()
-    }
-}
-
-/// An entry of the operator stack while lowering.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Pending {
-    /// A binary operator.
-    Bin(char),
-    /// A unary minus.
-    Neg,
-    /// An open parenthesis; `Some(index)` if it opens a function call (the
-    /// function's index in [`FUNCTIONS`]).
-    Open(Option<usize>),
-}
-
-/// Binding strength: + − 1, * / 2, unary minus 3, ^ 4 (so −x^2 = −(x²)).
-fn precedence(p: Pending) -> u8 {
-    match p {
-        Pending::Bin('+' | '-') => 1,
-        Pending::Bin('*' | '/') => 2,
-        Pending::Neg => 3,
-        Pending::Bin(_) => 4,
-        Pending::Open(_) => 0,
-    }
-}
-
-fn instr_of(p: Pending) -> Option<Instr> {
-    Some(match p {
-        Pending::Bin('+') => Instr::Add,
-        Pending::Bin('-') => Instr::Sub,
-        Pending::Bin('*') => Instr::Mul,
-        Pending::Bin('/') => Instr::Div,
-        Pending::Bin('^') => Instr::Pow,
-        Pending::Neg => Instr::Neg,
-        _ => return None,
-    })
-}
-
-fn function_instr(index: usize) -> Instr {
-    match FUNCTIONS[index] {
-        "sin" => Instr::Fn1(f64::sin),
-        "cos" => Instr::Fn1(f64::cos),
-        "tan" => Instr::Fn1(f64::tan),
-        "exp" => Instr::Fn1(f64::exp),
-        "ln" => Instr::Fn1(f64::ln),
-        "sqrt" => Instr::Fn1(f64::sqrt),
-        "abs" => Instr::Fn1(f64::abs),
-        "tanh" => Instr::Fn1(f64::tanh),
-        "atan" => Instr::Fn1(f64::atan),
-        "min" => Instr::Min,
-        _ => Instr::Max,
-    }
-}
-
-/// The number of arguments of function `index`.
-fn arity(index: usize) -> usize {
-    if matches!(FUNCTIONS[index], "min" | "max") {
-        2
-    } else {
-        1
-    }
-}
-
-/// Lowers validated tokens to a postfix program (shunting-yard), checking
-/// the argument counts and the stack depth.
-fn lower(tokens: &[(usize, Token)], names: &[String]) -> Result<Program, String> {
-    let mut code = Vec::new();
-    let mut ops: Vec<Pending> = Vec::new();
-    // Per open function call: the arguments seen so far.
-    let mut args: Vec<usize> = Vec::new();
-    let mut expect_operand = true;
-    let flush = |ops: &mut Vec<Pending>, code: &mut Vec<Instr>, min_prec: u8, right: bool| {
-        while let Some(&top) = ops.last() {
-            let p = precedence(top);
-            let pops = if right { p > min_prec } else { p >= min_prec };
-            if top == Pending::Open(None) || matches!(top, Pending::Open(Some(_))) || !pops {
-                break;
-            }
-            ops.pop();
-            if let Some(i) = instr_of(top) {
-                code.push(i);
+/// Compiles a parsed expression (left operand before right, as written).
+fn lower(ast: Ast) -> Leaf {
+    match ast {
+        Ast::Num(c) => Leaf::Num(c),
+        Ast::Var(i) => Leaf::Var(i),
+        Ast::Neg(a) => unary(lower(*a), |x| -x),
+        Ast::Bin('^', a, b) if matches!(*b, Ast::Num(e) if e == 2.0) => unary(lower(*a), |x| x * x),
+        Ast::Bin(op, a, b) => {
+            let (a, b) = (lower(*a), lower(*b));
+            match op {
+                '+' => binary!(a, b, |x: f64, y: f64| x + y),
+                '-' => binary!(a, b, |x: f64, y: f64| x - y),
+                '*' => binary!(a, b, |x: f64, y: f64| x * y),
+                '/' => binary!(a, b, |x: f64, y: f64| x / y),
+                _ => binary!(a, b, |x: f64, y: f64| x.powf(y)),
             }
         }
-    };
-    for (k, (pos, tok)) in tokens.iter().enumerate() {
-        let col = pos + 1;
-        match tok {
-            Token::Number(v) => {
-                code.push(Instr::Num(*v));
-                expect_operand = false;
+        Ast::Call(f, mut args) => {
+            if arity(f) == 1 {
+                let a = args.pop().map_or(Leaf::Num(f64::NAN), lower);
+                return unary(a, function1(f));
             }
-            Token::Ident(id) if matches!(tokens.get(k + 1), Some((_, Token::Op('(')))) => {
-                let f = FUNCTIONS
-                    .iter()
-                    .position(|f| f == id)
-                    .ok_or_else(|| format!("column {col}: unknown function `{id}`"))?;
-                ops.push(Pending::Open(Some(f)));
-                args.push(1);
-                expect_operand = true;
-            }
-            Token::Ident(id) => {
-                let ins = match names.iter().position(|n| n == id) {
-                    Some(i) => Instr::Var(i),
-                    None => Instr::Num(match id.as_str() {
-                        "e" | "E" => std::f64::consts::E,
-                        "pi" | "PI" | "π" => std::f64::consts::PI,
-                        "tau" | "TAU" => std::f64::consts::TAU,
-                        _ => return Err(format!("column {col}: unknown variable `{id}`")),
-                    }),
-                };
-                code.push(ins);
-                expect_operand = false;
-            }
-            Token::Op('(') => {
-                // The `(` of a function call was pushed with its name.
-                let is_call = k > 0
-                    && matches!(tokens[k - 1].1, Token::Ident(ref id) if FUNCTIONS.contains(&id.as_str()));
-                if !is_call {
-                    ops.push(Pending::Open(None));
-                }
-                expect_operand = true;
-            }
-            Token::Op(')') | Token::Op(',') => {
-                flush(&mut ops, &mut code, 1, false);
-                match ops.last().copied() {
-                    Some(Pending::Open(f)) => {
-                        if *tok == Token::Op(',') {
-                            match (f, args.last_mut()) {
-                                (Some(_), Some(n)) => *n += 1,
-                                _ => {
-                                    return Err(format!(
-                                        "column {col}: `,` outside a function call"
-                                    ))
-                                }
-                            }
-                            expect_operand = true;
-                            continue;
-                        }
-                        ops.pop();
-                        if let Some(fi) = f {
-                            let n = args.pop().unwrap_or(0);
-                            if n != arity(fi) {
-                                return Err(format!(
-                                    "column {col}: `{}` takes {} argument(s), got {n}",
-                                    FUNCTIONS[fi],
-                                    arity(fi)
-                                ));
-                            }
-                            code.push(function_instr(fi));
-                        }
-                        expect_operand = false;
-                    }
-                    _ => {
-                        return Err(format!(
-                            "column {col}: unbalanced `{}`",
-                            if *tok == Token::Op(')') { ')' } else { ',' }
-                        ))
-                    }
-                }
-            }
-            Token::Op('-') if expect_operand => ops.push(Pending::Neg),
-            Token::Op('+') if expect_operand => {}
-            Token::Op(c) => {
-                let p = Pending::Bin(*c);
-                flush(&mut ops, &mut code, precedence(p), *c == '^');
-                ops.push(p);
-                expect_operand = true;
+            let b = args.pop().map_or(Leaf::Num(f64::NAN), lower);
+            let a = args.pop().map_or(Leaf::Num(f64::NAN), lower);
+            if FUNCTIONS[f] == "min" {
+                binary!(a, b, |x: f64, y: f64| x.min(y))
+            } else {
+                binary!(a, b, |x: f64, y: f64| x.max(y))
             }
         }
     }
-    while let Some(top) = ops.pop() {
-        match instr_of(top) {
-            Some(i) => code.push(i),
-            None => return Err("unbalanced `(`".into()),
-        }
-    }
-    // The stack depth, and that the program leaves exactly one value.
-    let mut depth = 0usize;
-    let mut max_depth = 0usize;
-    for ins in &code {
-        match ins {
-            Instr::Num(_) | Instr::Var(_) => depth += 1,
-            Instr::Neg | Instr::Square | Instr::Fn1(_) => {
-                if depth == 0 {
-                    return Err("an operator lacks its operand".into());
-                }
-            }
-            _ => {
-                if depth < 2 {
-                    return Err("an operator lacks its operand".into());
-                }
-                depth -= 1;
-            }
-        }
-        max_depth = max_depth.max(depth);
-    }
-    // x ^ 2 → x·x.
-    let mut i = 0;
-    while i + 1 < code.len() {
-        if let (Instr::Num(v), Instr::Pow) = (code[i], code[i + 1]) {
-            if v == 2.0 {
-                code.splice(i..i + 2, [Instr::Square]);
-            }
-        }
-        i += 1;
-    }
-    if depth != 1 || max_depth > MAX_DEPTH {
-        return Err(format!(
-            "not one value (stack depth {depth}, at most {MAX_DEPTH} nested terms)"
-        ));
-    }
-    Ok(Program { code })
 }
 
-/// A token of the pre-check (position = byte offset, reported 1-based).
+/// A token (position = byte offset, reported 1-based).
 #[derive(Clone, Debug, PartialEq)]
 enum Token {
     Ident(String),
@@ -472,8 +444,19 @@ enum Token {
     Op(char),
 }
 
-/// Splits an expression into tokens; numbers in scientific notation are
-/// read here (exmex reads `e` as Euler's number).
+impl Token {
+    /// The token as an error message names it.
+    fn describe(&self) -> String {
+        match self {
+            Self::Ident(id) => format!("`{id}`"),
+            Self::Number(v) => format!("the number `{v}`"),
+            Self::Op(c) => format!("`{c}`"),
+        }
+    }
+}
+
+/// Splits an expression into tokens (numbers in decimal or scientific
+/// notation, names, operators and parentheses).
 fn tokenize(src: &str) -> Result<Vec<(usize, Token)>, String> {
     let chars: Vec<(usize, char)> = src.char_indices().collect();
     let mut out = Vec::new();
@@ -521,163 +504,6 @@ fn tokenize(src: &str) -> Result<Vec<(usize, Token)>, String> {
     Ok(out)
 }
 
-/// Whether token `k` is a unary minus directly before `operand ^`.
-fn negated_power(tokens: &[(usize, Token)], k: usize) -> bool {
-    let unary = k == 0 || matches!(tokens[k - 1].1, Token::Op(c) if c != ')');
-    unary
-        && matches!(
-            tokens.get(k + 1),
-            Some((_, Token::Ident(_) | Token::Number(_)))
-        )
-        && matches!(tokens.get(k + 2), Some((_, Token::Op('^'))))
-}
-
-/// The index of the `)` that closes the `(` at token `open` (or the end).
-fn closing_paren(tokens: &[(usize, Token)], open: usize) -> usize {
-    let mut depth = 0;
-    let mut j = open;
-    while let Some((_, t)) = tokens.get(j) {
-        match t {
-            Token::Op('(') => depth += 1,
-            Token::Op(')') => {
-                depth -= 1;
-                if depth == 0 {
-                    return j;
-                }
-            }
-            _ => {}
-        }
-        j += 1;
-    }
-    j
-}
-
-/// Whether the `^` at token `k` has an exponent that is itself raised to a
-/// power (`a^b^c`; exmex would read it as (a^b)^c).
-fn chained_power(tokens: &[(usize, Token)], k: usize) -> bool {
-    let mut j = k + 1;
-    if matches!(tokens.get(j), Some((_, Token::Op('-')))) {
-        j += 1;
-    }
-    match tokens.get(j) {
-        Some((_, Token::Op('('))) => j = closing_paren(tokens, j),
-        // A function call: its name, then the parenthesised argument list.
-        Some((_, Token::Ident(_))) if matches!(tokens.get(j + 1), Some((_, Token::Op('(')))) => {
-            j = closing_paren(tokens, j + 1)
-        }
-        _ => {}
-    }
-    matches!(tokens.get(j + 1), Some((_, Token::Op('^'))))
-}
-
-/// Parses `src` for `field` with the variables `names` (slot i = names[i]).
-fn compile(field: &str, src: &str, names: &[String]) -> Result<Compiled, String> {
-    let err = |msg: String| format!("{field}: {msg} in `{src}`");
-    let tokens = tokenize(src).map_err(err)?;
-    if tokens.is_empty() {
-        return Err(err("empty expression".into()));
-    }
-    // Pre-checks with positions: unknown functions and variables, and the
-    // ambiguous unary minus before a power.
-    for (k, (pos, tok)) in tokens.iter().enumerate() {
-        let next_is_paren = matches!(tokens.get(k + 1), Some((_, Token::Op('('))));
-        match tok {
-            Token::Ident(id) if next_is_paren && !FUNCTIONS.contains(&id.as_str()) => {
-                return Err(err(format!(
-                    "column {}: unknown function `{id}` (functions: {})",
-                    pos + 1,
-                    FUNCTIONS.join(", ")
-                )));
-            }
-            Token::Ident(id)
-                if !next_is_paren && !names.contains(id) && !CONSTANTS.contains(&id.as_str()) =>
-            {
-                return Err(err(format!(
-                    "column {}: unknown variable `{id}` (variables: {})",
-                    pos + 1,
-                    names.join(", ")
-                )));
-            }
-            Token::Op('^') if chained_power(&tokens, k) => {
-                return Err(err(format!(
-                    "column {}: `a^b^c` is ambiguous; write (a^b)^c or a^(b^c)",
-                    pos + 1
-                )));
-            }
-            Token::Op('-')
-                if negated_power(&tokens, k)
-                    && k > 0
-                    && matches!(tokens[k - 1].1, Token::Op('/' | '^')) =>
-            {
-                return Err(err(format!(
-                    "column {}: write `/(-a^b)` or `^(-a^b)` with parentheses",
-                    pos + 1
-                )));
-            }
-            _ => {}
-        }
-    }
-    if let [(_, Token::Ident(id))] = tokens.as_slice() {
-        if let Some(i) = names.iter().position(|n| n == id) {
-            return Ok(Compiled::Slot(i));
-        }
-    }
-    // Rebuild the text for exmex with every number in plain decimal form
-    // (Rust's Display of an f64 never uses an exponent and round-trips).
-    // A unary minus before a power is written (-1)*: exmex binds a unary
-    // minus tighter than ^, mathematics the other way round (-x^2 = -(x²)).
-    let mut text = String::new();
-    for (k, (_, tok)) in tokens.iter().enumerate() {
-        match tok {
-            Token::Ident(id) => text.push_str(id),
-            Token::Number(v) => text.push_str(&format!("({v})")),
-            Token::Op('-') if negated_power(&tokens, k) => text.push_str("(-1)*"),
-            Token::Op(c) => text.push(*c),
-        }
-        text.push(' ');
-    }
-    let ex = exmex::parse::<f64>(&text).map_err(|e| err(format!("{e}")))?;
-    let slots = ex
-        .var_names()
-        .iter()
-        .map(|v| {
-            names
-                .iter()
-                .position(|n| n == v)
-                .ok_or_else(|| err(format!("unknown variable `{v}`")))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let program = lower(&tokens, names).map_err(err)?;
-    let tree = program.to_closure();
-    // The program must compute what exmex computes (at a few points with
-    // values of both signs and several magnitudes).
-    for trial in 0..5 {
-        let values: Vec<f64> = (0..names.len())
-            .map(|i| {
-                0.3 + 0.7 * ((trial * 5 + i * 3) % 7) as f64 / 7.0
-                    * if (i + trial) % 2 == 0 { 1.0 } else { -1.0 }
-            })
-            .collect();
-        let picked: Vec<f64> = slots.iter().map(|&i| values[i]).collect();
-        let reference = ex.eval(&picked).unwrap_or(f64::NAN);
-        let ours = tree(&values);
-        if ours.to_bits() != program.eval(&values).to_bits() && !ours.is_nan() {
-            return Err(err(
-                "internal: the closure tree and the program disagree".into()
-            ));
-        }
-        let agree = (ours - reference).abs() <= 1e-12 * (1.0 + reference.abs())
-            || (ours.is_nan() && reference.is_nan())
-            || ours == reference;
-        if !agree {
-            return Err(err(format!(
-                "internal: the lowered program gives {ours} where exmex gives {reference}"
-            )));
-        }
-    }
-    Ok(Compiled::Tree(tree))
-}
-
 /// An expression plant, parsed and checked. Its state is the user's states
 /// plus the time t (last entry), so that `t` may appear in the equations
 /// while the integrator stays autonomous.
@@ -685,10 +511,10 @@ fn compile(field: &str, src: &str, names: &[String]) -> Result<Compiled, String>
 pub struct ExprPlant {
     n: usize,
     rho: usize,
-    rhs: Vec<Compiled>,
-    output: Compiled,
-    alpha: Option<Compiled>,
-    beta: Option<Compiled>,
+    rhs: Vec<Expression>,
+    output: Expression,
+    alpha: Option<Expression>,
+    beta: Option<Expression>,
     initial: Vec<f64>,
     /// Parameter values, in slot order after the states, u and t.
     parameters: Vec<f64>,
@@ -756,18 +582,18 @@ impl ExprPlant {
             .rhs
             .iter()
             .enumerate()
-            .map(|(i, e)| compile(&format!("plant.rhs[{i}]"), e, &names))
+            .map(|(i, e)| Expression::parse(&format!("plant.rhs[{i}]"), e, &names))
             .collect::<Result<Vec<_>, _>>()?;
-        let output = compile("plant.output", &spec.output, &names)?;
+        let output = Expression::parse("plant.output", &spec.output, &names)?;
         let alpha = spec
             .alpha
             .as_ref()
-            .map(|e| compile("plant.alpha", e, &names))
+            .map(|e| Expression::parse("plant.alpha", e, &names))
             .transpose()?;
         let beta = spec
             .beta
             .as_ref()
-            .map(|e| compile("plant.beta", e, &names))
+            .map(|e| Expression::parse("plant.beta", e, &names))
             .transpose()?;
         let plant = Self {
             n,
@@ -795,7 +621,7 @@ impl ExprPlant {
         k
     }
 
-    fn eval(&self, c: &Compiled, z: &[f64], u: f64) -> f64 {
+    fn eval(&self, c: &Expression, z: &[f64], u: f64) -> f64 {
         let mut buf = [0.0; MAX_SLOTS];
         let k = self.values(z, u, &mut buf);
         c.eval(&buf[..k])
@@ -930,7 +756,7 @@ mod tests {
 
     fn eval(src: &str, x: f64) -> Result<f64, String> {
         let names = vec!["x".to_string()];
-        compile("f", src, &names).map(|c| c.eval(&[x]))
+        Expression::parse("f", src, &names).map(|c| c.eval(&[x]))
     }
 
     #[test]

@@ -8,7 +8,7 @@ mod paper;
 mod rho1;
 mod rho3;
 
-pub use expr::{ExprPlant, ExprSpec, FUNCTIONS};
+pub use expr::{ExprPlant, ExprSpec, Expression, FUNCTIONS};
 pub use minimum_phase::MinimumPhase;
 pub use paper::{BetaPerturbation, PaperPlant};
 pub use rho1::Rho1Plant;
