@@ -17,7 +17,12 @@ fn main() {
                 let mut bands = Vec::new();
                 let mut diverged = 0;
                 for seed in 1..=10 {
-                    let s = scenario(1, Contender::Adrc20, Sensor::Noise(sigma), seed);
+                    let s = scenario(
+                        1,
+                        Contender::AdrcB0 { omega_o: 20.0 },
+                        Sensor::Noise(sigma),
+                        seed,
+                    );
                     let mut adrc = Adrc::with_b0(s.controller.gains(), s.controller.t(), w, b0);
                     let m = s
                         .run_with(Role::AdrcB0, &mut adrc)

@@ -12,13 +12,13 @@
 //!
 //! `cargo run --release --example robust_alpha_drift`
 use ddfl::sim::metrics::median_nonfinite_as_inf;
-use ddfl::sim::noise_study::{run, scenario, Contender, Sensor, SEEDS};
+use ddfl::sim::noise_study::{run, scenario, Contender, Sensor, ADC12, SEEDS};
 
 const SENSORS: [Sensor; 4] = [
     Sensor::Noise(1e-4),
     Sensor::Noise(1e-3),
     Sensor::Noise(1e-2),
-    Sensor::Adc12,
+    ADC12,
 ];
 
 /// Medians over the seeds of (band, chatter) for robust mode with `q`.
@@ -60,7 +60,11 @@ fn main() {
             .iter()
             .map(|&sensor| {
                 scope.spawn(move || {
-                    [Contender::Adrc20, Contender::Adrc50].map(|who| {
+                    [
+                        Contender::AdrcB0 { omega_o: 20.0 },
+                        Contender::AdrcB0 { omega_o: 50.0 },
+                    ]
+                    .map(|who| {
                         let (b, c): (Vec<f64>, Vec<f64>) = (1..=SEEDS)
                             .map(|seed| {
                                 let m = run(1, who, sensor, seed);
@@ -123,7 +127,7 @@ fn main() {
             .map(|&(b, q)| {
                 scope.spawn(move || {
                     let seeds = 20 * b + 1..=20 * b + 20;
-                    let adc = Sensor::Adc12;
+                    let adc = ADC12;
                     let noisy = Sensor::Noise(1e-3);
                     let (b64, _) = robust_on(Contender::Robust, adc, q, seeds.clone());
                     let (b32, _) = robust_on(Contender::RobustF32, adc, q, seeds.clone());
@@ -131,11 +135,11 @@ fn main() {
                     let (_, c32) = robust_on(Contender::RobustF32, noisy, q, seeds.clone());
                     let a50: Vec<f64> = seeds
                         .clone()
-                        .map(|s| run(1, Contender::Adrc50, adc, s).xi_norm_max_last_third)
+                        .map(|s| run(1, Contender::AdrcB0 { omega_o: 50.0 }, adc, s).xi_norm_max_last_third)
                         .collect();
                     let a20: Vec<f64> = seeds
                         .clone()
-                        .map(|s| run(1, Contender::Adrc20, noisy, s).chatter)
+                        .map(|s| run(1, Contender::AdrcB0 { omega_o: 20.0 }, noisy, s).chatter)
                         .collect();
                     format!(
                         "| {}–{} | {q} | {b64:.4} | {b32:.4} | {:.4} | {c64:.4} | {c32:.4} | {:.4} |",

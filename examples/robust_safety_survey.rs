@@ -6,7 +6,7 @@
 //! `cargo run --release --example robust_safety_survey [-- --seeds N]`
 //! (seeds 1..=N, 100 by default).
 use clap::Parser;
-use ddfl::sim::noise_study::{run, Contender, Sensor, SIGMAS};
+use ddfl::sim::noise_study::{run, Contender, Sensor, ADC12, SIGMAS};
 
 /// Command line.
 #[derive(clap::Parser)]
@@ -26,7 +26,7 @@ fn main() {
         for who in [Contender::Robust, Contender::RobustF32] {
             let mut sensors: Vec<Sensor> = SIGMAS.iter().map(|s| Sensor::Noise(*s)).collect();
             if who == Contender::RobustF32 {
-                sensors.push(Sensor::Adc12);
+                sensors.push(ADC12);
             }
             for sensor in sensors {
                 let (mut diverged, mut wrong) = (Vec::new(), Vec::new());

@@ -32,7 +32,9 @@
 //! 1e-2; seed blocks 21–100 at most 1.85 ×; 2.66 × at σ = 0 while a miss
 //! held α̂ constant; README, "Measurement noise: robust mode").
 use ddfl::sim::metrics::median_skipping_nonfinite;
-use ddfl::sim::noise_study::{cell, scenario, scenario_with_misses, Cell, Contender, Sensor};
+use ddfl::sim::noise_study::{
+    cell, scenario, scenario_with_misses, Cell, Contender, Sensor, ADC12,
+};
 
 const SEEDS: u64 = 8;
 
@@ -66,13 +68,16 @@ fn robust_mode_is_safe_and_finds_beta_at_sigma_1e_4_and_1e_3() {
 
 #[test]
 fn robust_mode_beats_adrc_given_the_true_b0_on_band_and_chatter() {
-    for (sigma, chatter_ref) in [(1e-4, Contender::Adrc50), (1e-3, Contender::Adrc20)] {
+    for (sigma, chatter_ref) in [
+        (1e-4, Contender::AdrcB0 { omega_o: 50.0 }),
+        (1e-3, Contender::AdrcB0 { omega_o: 20.0 }),
+    ] {
         let s = Sensor::Noise(sigma);
         let robust = cell(1, Contender::Robust, s, SEEDS);
-        let a20 = cell(1, Contender::Adrc20, s, SEEDS);
-        let a50 = cell(1, Contender::Adrc50, s, SEEDS);
+        let a20 = cell(1, Contender::AdrcB0 { omega_o: 20.0 }, s, SEEDS);
+        let a50 = cell(1, Contender::AdrcB0 { omega_o: 50.0 }, s, SEEDS);
         let best_band = a20.band.min(a50.band);
-        let chatter = if chatter_ref == Contender::Adrc50 {
+        let chatter = if chatter_ref == (Contender::AdrcB0 { omega_o: 50.0 }) {
             a50.chatter
         } else {
             a20.chatter
@@ -90,7 +95,7 @@ fn robust_mode_beats_adrc_given_the_true_b0_on_band_and_chatter() {
 #[test]
 fn robust_mode_is_safe_with_a_12_bit_adc_in_f32() {
     for case in [1u8, 2] {
-        let c = cell(case, Contender::RobustF32, Sensor::Adc12, SEEDS);
+        let c = cell(case, Contender::RobustF32, ADC12, SEEDS);
         check_safe(&c);
         assert!(c.beta_error_max <= 0.10, "{c:?}");
     }
@@ -110,8 +115,8 @@ fn robust_mode_is_safe_at_sigma_1e_2_from_the_prior() {
         }
     }
     let robust = cell(1, Contender::Robust, s, SEEDS);
-    let a20 = cell(1, Contender::Adrc20, s, SEEDS);
-    let a50 = cell(1, Contender::Adrc50, s, SEEDS);
+    let a20 = cell(1, Contender::AdrcB0 { omega_o: 20.0 }, s, SEEDS);
+    let a50 = cell(1, Contender::AdrcB0 { omega_o: 50.0 }, s, SEEDS);
     let best_band = a20.band.min(a50.band);
     eprintln!(
         "σ 1e-2: band {:.3e} (ADRC best {best_band:.3e}), chatter {:.3e} (ADRC ω_o = 20 {:.3e})",
@@ -169,7 +174,7 @@ fn robust_mode_is_safe_on_400_seeds() {
         for sigma in [0.0, 1e-4, 1e-3, 1e-2] {
             cells.push((case, Contender::Robust, Sensor::Noise(sigma)));
         }
-        cells.push((case, Contender::RobustF32, Sensor::Adc12));
+        cells.push((case, Contender::RobustF32, ADC12));
     }
     for (case, who, sensor) in cells {
         let c = cell(case, who, sensor, 400);

@@ -144,8 +144,12 @@ fn replaying_a_simulated_log_reproduces_the_controller() {
 
 #[test]
 fn shipped_scenarios_are_valid_and_run() {
+    // The family (scenarios/family/) is run by tests/study.rs.
     for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios")).unwrap() {
         let path = entry.unwrap().path();
+        if path.is_dir() {
+            continue;
+        }
         let s = Scenario::from_toml(&std::fs::read_to_string(&path).unwrap())
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let r = s.run_ddfl().unwrap();

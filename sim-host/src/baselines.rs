@@ -170,6 +170,7 @@ impl SampledController for Adrc {
             xi_hat: Some(xi),
             alpha_hat: Some(x[rho]),
             beta_hat: Some(self.b0),
+            beta_law: Some(self.b0),
             ns,
             ..StepReport::default()
         }

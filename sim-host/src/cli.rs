@@ -3,10 +3,11 @@
 
 use crate::controllers::DdflSpec;
 use crate::report::{
-    case_table, chart, sweep_table, write_reproduction, write_trace_csv, Series, Staging,
+    case_table, chart, sweep_table, write_reproduction, Series, Staging, TraceCsv,
 };
 use crate::reproduce::reproduce;
 use crate::scenario::Scenario;
+use crate::study::{Plan, Sensor, StudyScenario};
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -51,6 +52,32 @@ pub enum Command {
         /// Seeds per value (excitation and noise seeds 1..=N).
         #[arg(long, default_value_t = 5)]
         seeds: u64,
+    },
+    /// The noise study on scenario files: paper mode (when a file gives m
+    /// and l), robust mode (f64 and f32) and ADRC given the true b0 at
+    /// several observer bandwidths, against the noise, several seeds each.
+    /// Writes study.csv (a row per run), study.md (a table per scenario) and
+    /// `study_<scenario>.svg`.
+    Study {
+        /// The scenario files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Noise levels σ, in units of each scenario's `[study] y_scale`.
+        #[arg(long, value_delimiter = ',', default_value = "0,1e-4,1e-3,1e-2")]
+        sigmas: Vec<f64>,
+        /// Seeds 1..=N per cell (excitation, dither and noise).
+        #[arg(long, default_value_t = 20)]
+        seeds: u64,
+        /// A duration (s) replacing every scenario's.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// An ADC sensor added to the noise levels, BITS:LO:HI (e.g.
+        /// 12:-5:5); repeatable.
+        #[arg(long)]
+        adc: Vec<String>,
+        /// The ADRC contenders' observer bandwidths (rad/s).
+        #[arg(long, value_delimiter = ',', default_value = "10,20,50,100")]
+        adrc_omegas: Vec<f64>,
     },
     /// Fault injection on case 1 and f32 against f64 over the T sweep.
     Reliability,
@@ -98,6 +125,29 @@ pub fn run(cli: Cli) -> Result<()> {
             values,
             seeds,
         } => run_sweep(&file, over, &values, seeds, &cli.out),
+        Command::Study {
+            files,
+            sigmas,
+            seeds,
+            duration,
+            adc,
+            adrc_omegas,
+        } => {
+            let mut sensors: Vec<Sensor> = sigmas.into_iter().map(Sensor::Noise).collect();
+            for a in &adc {
+                sensors.push(parse_adc(a)?);
+            }
+            let scenarios = files
+                .iter()
+                .map(|f| load_study_scenario(f))
+                .collect::<Result<Vec<_>>>()?;
+            let plan = Plan {
+                adrc_omegas,
+                duration,
+                ..Plan::new(scenarios, sensors, seeds)
+            };
+            run_study(&plan, &cli.out)
+        }
         Command::Reliability => {
             let stage = Staging::new(&cli.out)?;
             let faults = crate::reliability::run_faults();
@@ -144,6 +194,51 @@ fn read_controller(path: &Path) -> Result<DdflSpec> {
     Ok(f.controller)
 }
 
+fn load_study_scenario(path: &Path) -> Result<StudyScenario> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    StudyScenario::from_toml(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
+}
+
+/// `--adc BITS:LO:HI`.
+fn parse_adc(s: &str) -> Result<Sensor> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let bad = || anyhow!("--adc {s}: expected BITS:LO:HI, e.g. 12:-5:5");
+    if parts.len() != 3 {
+        return Err(bad());
+    }
+    let bits: u32 = parts[0].parse().map_err(|_| bad())?;
+    let lo: f64 = parts[1].parse().map_err(|_| bad())?;
+    let hi: f64 = parts[2].parse().map_err(|_| bad())?;
+    if !(1..=31).contains(&bits) || !(lo < hi) {
+        return Err(bad());
+    }
+    Ok(Sensor::Adc { bits, lo, hi })
+}
+
+/// Runs a study with a progress bar, prints a table per scenario and writes
+/// its files; nothing is written when it fails.
+pub fn run_study(plan: &Plan, out: &Path) -> Result<()> {
+    plan.check().map_err(|e| anyhow!(e))?;
+    let stage = Staging::new(out)?;
+    let bar = ProgressBar::new(plan.runs() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed} (eta {eta})")
+            .expect("template"),
+    );
+    let rows = plan.run(&|| bar.inc(1)).map_err(|e| anyhow!(e))?;
+    bar.finish_and_clear();
+    let cells = crate::study::cells(&rows);
+    for name in crate::study::scenario_names(&cells) {
+        println!("{name}:");
+        print!("{}", crate::study::table(&cells, &name));
+    }
+    crate::report::write_study(&stage, &rows, &cells)?;
+    let dir = stage.commit()?;
+    println!("wrote {}", dir.display());
+    Ok(())
+}
+
 fn load_scenario(path: &Path) -> Result<Scenario> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
@@ -156,7 +251,15 @@ fn run_reproduce(out: &Path) -> Result<()> {
     let rep = reproduce();
     write_reproduction(&stage, &rep)?;
     for c in &rep.cases {
-        print!("{}", case_table(&c.scenario.name, &c.results));
+        print!(
+            "{}",
+            case_table(
+                &c.scenario.name,
+                c.results
+                    .iter()
+                    .map(|r| (r.controller.as_str(), &r.metrics))
+            )
+        );
     }
     print!("{}", sweep_table(&rep.sweep));
     println!("noise study (paper's plant, T = 0.02, 30 s, seeds 1..=20):");
@@ -178,25 +281,31 @@ fn run_reproduce(out: &Path) -> Result<()> {
 fn run_scenario(file: &Path, out: &Path) -> Result<()> {
     let sc = load_scenario(file)?;
     let stage = Staging::new(out)?;
-    let results = sc.run_all().map_err(|e| anyhow!(e))?;
     let (plant, _) = sc.plant.build().map_err(|e| anyhow!(e))?;
-    let n_eta = plant.internal_dim();
-    for r in &results {
-        write_trace_csv(
-            &stage.path(&format!("{}{}.csv", sc.name, r.role.file_suffix())),
-            &r.trace,
-            n_eta,
-        )?;
+    let (rho, n_eta) = (plant.relative_degree(), plant.internal_dim());
+    // Each trace is written as its run produces it; only the metrics stay.
+    let mut results = Vec::new();
+    for (role, mut ctl) in sc.controllers().map_err(|e| anyhow!(e))? {
+        let path = stage.path(&format!("{}{}.csv", sc.name, role.file_suffix()));
+        let mut csv = TraceCsv::create(&path, rho, n_eta)?;
+        let (controller, metrics) = sc
+            .run_streaming(ctl.as_mut(), &mut csv)
+            .map_err(|e| anyhow!(e))?;
+        csv.finish()?;
+        results.push((role, controller, metrics));
     }
     let json = serde_json::json!({
         "scenario": sc,
-        "results": results.iter().map(|r| serde_json::json!({"role": r.role, "controller": r.controller, "metrics": r.metrics})).collect::<Vec<_>>(),
+        "results": results.iter().map(|(role, controller, metrics)| serde_json::json!({"role": role, "controller": controller, "metrics": metrics})).collect::<Vec<_>>(),
     });
     std::fs::write(
         stage.path("summary.json"),
         serde_json::to_string_pretty(&json)?,
     )?;
-    print!("{}", case_table(&sc.name, &results));
+    print!(
+        "{}",
+        case_table(&sc.name, results.iter().map(|(_, c, m)| (c.as_str(), m)))
+    );
     if let Some(note) = sc.oracle_note() {
         println!("{note}");
     }

@@ -24,3 +24,4 @@ pub mod reproduce;
 pub mod rows;
 pub mod sampled_loop;
 pub mod scenario;
+pub mod study;

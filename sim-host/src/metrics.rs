@@ -1,7 +1,7 @@
 //! Summary numbers of a trace (what the paper's claims are stated in).
 
 use crate::controllers::PhaseTag;
-use crate::sampled_loop::Trace;
+use crate::sampled_loop::{RecordSink, Trace};
 use serde::Serialize;
 
 /// Median, 99th percentile and maximum of per-step times (ns).
@@ -17,19 +17,75 @@ pub struct Timing {
     pub count: usize,
 }
 
-impl Timing {
-    /// Of a set of samples.
-    pub fn of(mut v: Vec<u64>) -> Self {
-        if v.is_empty() {
-            return Self::default();
-        }
-        v.sort_unstable();
-        let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+/// Per-step times in fixed memory: exact below 1,024 ns, then 32 bins per
+/// octave (quantiles to 2.2 %), the maximum exact. A run of any length
+/// keeps 1,728 counters per phase.
+#[derive(Clone, Debug)]
+pub struct TimingHistogram {
+    bins: Vec<u32>,
+    max: u64,
+    count: usize,
+}
+
+impl Default for TimingHistogram {
+    fn default() -> Self {
         Self {
+            bins: vec![0; Self::EXACT + 32 * 22],
+            max: 0,
+            count: 0,
+        }
+    }
+}
+
+impl TimingHistogram {
+    const EXACT: usize = 1024;
+
+    fn bin(ns: u64) -> usize {
+        if (ns as usize) < Self::EXACT {
+            return ns as usize;
+        }
+        let octave = 63 - ns.leading_zeros() as usize; // ≥ 10
+        let frac = ((ns >> (octave - 5)) & 31) as usize;
+        (Self::EXACT + 32 * (octave - 10) + frac).min(Self::EXACT + 32 * 22 - 1)
+    }
+
+    /// The smallest time of bin `i`.
+    fn lower(i: usize) -> u64 {
+        if i < Self::EXACT {
+            return i as u64;
+        }
+        let (octave, frac) = ((i - Self::EXACT) / 32 + 10, (i - Self::EXACT) % 32);
+        (32 + frac as u64) << (octave - 5)
+    }
+
+    /// Counts one step of `ns` nanoseconds.
+    pub fn add(&mut self, ns: u64) {
+        self.bins[Self::bin(ns)] += 1;
+        self.max = self.max.max(ns);
+        self.count += 1;
+    }
+
+    /// The median, 99th percentile (lower edges of their bins) and maximum.
+    pub fn timing(&self) -> Timing {
+        if self.count == 0 {
+            return Timing::default();
+        }
+        let q = |p: f64| {
+            let rank = ((self.count - 1) as f64 * p).round() as usize;
+            let mut seen = 0usize;
+            for (i, &c) in self.bins.iter().enumerate() {
+                seen += c as usize;
+                if seen > rank {
+                    return Self::lower(i);
+                }
+            }
+            self.max
+        };
+        Timing {
             median: q(0.5),
             p99: q(0.99),
-            max: *v.last().unwrap_or(&0),
-            count: v.len(),
+            max: self.max,
+            count: self.count,
         }
     }
 }
@@ -117,6 +173,24 @@ pub struct Metrics {
     /// Samples on which the controller applied its safe action after the
     /// hand-over (recovering or refused).
     pub safe_samples: usize,
+    /// Median over the last half of the run of |β_law(t) − β(t)|/|β(t)|:
+    /// how far the β the law divides by is from the plant's β at the
+    /// state (a sample without a β in force counts as +∞; NaN if the plant
+    /// does not know β; +∞ for a diverged run).
+    pub beta_tracking_error: f64,
+    /// The 98th percentile of that error over the last half.
+    pub beta_tracking_p98: f64,
+    /// The last time (s) at which that error exceeded 5 % (or no β was in
+    /// force); NaN if it never did.
+    pub beta_off_5pct_last_t: f64,
+    /// RMS of ‖ξ‖ over the last half.
+    pub xi_rms_last_half: f64,
+    /// Median over the 60-second windows of the last half (a shorter last
+    /// half: one window) of the maximum ‖ξ‖ in each.
+    pub xi_window_max_median_last_half: f64,
+    /// max ‖ξ‖ over the first 10 s (the whole run if shorter): the start's
+    /// transient.
+    pub xi_norm_max_first_10s: f64,
     /// Step times per phase (ns).
     pub step_ns: std::collections::BTreeMap<&'static str, Timing>,
 }
@@ -141,98 +215,242 @@ impl Metrics {
 
     /// Of a trace of a plant with `n_eta` internal states.
     pub fn of(trace: &Trace, n_eta: usize) -> Self {
-        let rho = trace.rho;
-        let r = &trace.records;
-        let len = r.len();
-        let xi_norm = |i: usize| norm(&r[i].truth.xi[..rho]);
-        let eta_norm = |i: usize| norm(&r[i].truth.eta[..n_eta]);
-        let last_third = (2 * len) / 3;
-        let last_half = len / 2;
-        let du: Vec<f64> = (last_third.max(1)..len)
-            .map(|i| r[i].rep.u - r[i - 1].rep.u)
-            .collect();
-        let mut m = Metrics {
-            diverged: trace.diverged_at.is_some(),
-            refused: r
-                .last()
-                .is_some_and(|x| x.rep.refusal.is_some() || x.rep.beta_from_prior),
-            beta_from_prior: r.last().is_some_and(|x| x.rep.beta_from_prior),
-            beta_hat: r.last().and_then(|x| x.rep.beta_hat).unwrap_or(f64::NAN),
-            beta_law: r.last().and_then(|x| x.rep.beta_law).unwrap_or(f64::NAN),
-            beta_true: r.last().map_or(f64::NAN, |x| x.truth.beta),
-            chatter: if du.is_empty() {
-                f64::NAN
-            } else {
-                (du.iter().map(|d| d * d).sum::<f64>() / du.len() as f64).sqrt()
+        let mut sink = MetricsSink::new(trace.rho, n_eta, trace.t, trace.records.len());
+        for r in &trace.records {
+            sink.record(r);
+        }
+        sink.finish(trace.diverged_at.is_some())
+    }
+}
+
+/// The window of [`Metrics::xi_window_max_median_last_half`] (s).
+pub const XI_WINDOW: f64 = 60.0;
+/// The start of [`Metrics::xi_norm_max_first_10s`] (s).
+pub const START_WINDOW: f64 = 10.0;
+/// The tolerance of [`Metrics::beta_off_5pct_last_t`].
+pub const BETA_TOLERANCE: f64 = 0.05;
+
+/// The metrics of a run computed while it runs: each sample updates them
+/// and is dropped. Memory: the per-sample errors whose medians are asked
+/// for (‖ξ − ξ̂‖ and |α − α̂| over the closed loop, the β tracking error over
+/// the last half: at most 24 bytes per sample, [`MetricsSink::BYTES_PER_SAMPLE`]),
+/// the windows' maxima and fixed-size timing histograms.
+#[derive(Clone, Debug)]
+pub struct MetricsSink {
+    rho: usize,
+    n_eta: usize,
+    t: f64,
+    /// Samples the run will have (its duration); the last third and the last
+    /// half are counted from it.
+    samples: usize,
+    k: usize,
+    m: Metrics,
+    last: Option<crate::sampled_loop::Record>,
+    du2: f64,
+    du_count: usize,
+    xi2_last_half: f64,
+    window: usize,
+    window_max: f64,
+    window_maxima: Vec<f64>,
+    xi_err: Vec<f64>,
+    alpha_err: Vec<f64>,
+    track: Vec<f64>,
+    timings: [TimingHistogram; 5],
+}
+
+impl MetricsSink {
+    /// The most memory a run's metrics keep per sample (bytes).
+    pub const BYTES_PER_SAMPLE: usize = 24;
+
+    /// For a run of `samples` samples at period `t` of a plant of relative
+    /// degree `rho` with `n_eta` internal states.
+    pub fn new(rho: usize, n_eta: usize, t: f64, samples: usize) -> Self {
+        let window = ((XI_WINDOW / t).round() as usize).max(1);
+        Self {
+            rho,
+            n_eta,
+            t,
+            samples,
+            k: 0,
+            m: Metrics {
+                xi_norm_max_last_third: 0.0,
+                eta_norm_min_last_half: f64::INFINITY,
+                eta_norm_max_last_half: 0.0,
+                handover_t: f64::NAN,
+                beta_off_5pct_last_t: f64::NAN,
+                ..Default::default()
             },
-            xi_norm_final: xi_norm(len - 1),
-            xi_norm_max_last_third: (last_third..len).map(xi_norm).fold(0.0, f64::max),
-            eta_norm_min_last_half: (last_half..len).map(eta_norm).fold(f64::INFINITY, f64::min),
-            eta_norm_max_last_half: (last_half..len).map(eta_norm).fold(0.0, f64::max),
-            u_abs_max: r.iter().map(|x| x.rep.u.abs()).fold(0.0, f64::max),
-            iae_y: r.iter().map(|x| x.truth.xi[0].abs()).sum::<f64>() * trace.t,
-            u_non_finite: r.iter().any(|x| !x.rep.u.is_finite()),
-            handover_t: f64::NAN,
-            beta_error_bound: r
-                .last()
-                .and_then(|x| x.rep.beta_error_bound)
-                .unwrap_or(f64::NAN),
-            refusal: r
-                .last()
-                .and_then(|x| x.rep.refusal)
-                .map(|x| format!("{x:?}")),
-            faulted_samples: r.iter().filter(|x| x.rep.fault.is_some()).count(),
-            safe_samples: r
-                .iter()
-                .filter(|x| {
-                    matches!(
-                        x.rep.phase,
-                        Some(PhaseTag::Recovering) | Some(PhaseTag::Refused)
-                    )
-                })
-                .count(),
-            ..Default::default()
+            last: None,
+            du2: 0.0,
+            du_count: 0,
+            xi2_last_half: 0.0,
+            window,
+            window_max: 0.0,
+            window_maxima: Vec::new(),
+            xi_err: Vec::new(),
+            alpha_err: Vec::new(),
+            track: Vec::new(),
+            timings: Default::default(),
+        }
+    }
+
+    /// The metrics, once the run is over (`diverged`: it was stopped early;
+    /// its state metrics are then +∞).
+    pub fn finish(mut self, diverged: bool) -> Metrics {
+        let mut m = self.m;
+        m.diverged = diverged;
+        m.iae_y *= self.t;
+        if let Some(r) = self.last {
+            m.refused = r.rep.refusal.is_some() || r.rep.beta_from_prior;
+            m.beta_from_prior = r.rep.beta_from_prior;
+            m.beta_hat = r.rep.beta_hat.unwrap_or(f64::NAN);
+            m.beta_law = r.rep.beta_law.unwrap_or(f64::NAN);
+            m.beta_true = r.truth.beta;
+            m.beta_error_bound = r.rep.beta_error_bound.unwrap_or(f64::NAN);
+            m.refusal = r.rep.refusal.map(|x| format!("{x:?}"));
+            m.xi_norm_final = norm(&r.truth.xi[..self.rho]);
+        } else {
+            m.beta_hat = f64::NAN;
+            m.beta_law = f64::NAN;
+            m.beta_true = f64::NAN;
+            m.beta_error_bound = f64::NAN;
+        }
+        m.chatter = if self.du_count == 0 {
+            f64::NAN
+        } else {
+            (self.du2 / self.du_count as f64).sqrt()
         };
-        let mut xi_err = Vec::new();
-        let mut alpha_err = Vec::new();
-        for x in r {
-            if let (Some(xh), Some(ah)) = (x.rep.xi_hat, x.rep.alpha_hat) {
-                if m.handover_t.is_nan() {
-                    m.handover_t = x.t;
-                }
-                let d: Vec<f64> = (0..rho).map(|i| xh[i] - x.truth.xi[i]).collect();
-                xi_err.push(norm(&d));
-                alpha_err.push((ah - x.truth.alpha).abs());
+        let half = self.samples - self.samples / 2;
+        m.xi_rms_last_half = (self.xi2_last_half / half.max(1) as f64).sqrt();
+        if self.k > self.samples / 2 && !(self.k - self.samples / 2).is_multiple_of(self.window) {
+            // A last window shorter than XI_WINDOW counts only when it is the
+            // whole last half.
+            if self.window_maxima.is_empty() {
+                self.window_maxima.push(self.window_max);
             }
         }
-        if m.diverged {
+        m.xi_window_max_median_last_half = median_skipping_nonfinite(self.window_maxima);
+        m.xi_error_median = median_skipping_nonfinite(self.xi_err);
+        m.alpha_error_median = median_skipping_nonfinite(self.alpha_err);
+        if m.beta_true.is_nan() {
+            m.beta_tracking_error = f64::NAN;
+            m.beta_tracking_p98 = f64::NAN;
+        } else {
+            m.beta_tracking_p98 = percentile(&mut self.track, 0.98);
+            m.beta_tracking_error = median_nonfinite_as_inf(self.track);
+        }
+        if diverged {
             m.xi_norm_final = f64::INFINITY;
             m.xi_norm_max_last_third = f64::INFINITY;
             m.eta_norm_min_last_half = f64::INFINITY;
             m.eta_norm_max_last_half = f64::INFINITY;
             m.chatter = f64::INFINITY;
+            m.xi_rms_last_half = f64::INFINITY;
+            m.xi_window_max_median_last_half = f64::INFINITY;
+            m.beta_tracking_error = f64::INFINITY;
+            m.beta_tracking_p98 = f64::INFINITY;
+            m.xi_norm_max_first_10s = f64::INFINITY;
         }
-        m.xi_error_median = median_skipping_nonfinite(xi_err);
-        m.alpha_error_median = median_skipping_nonfinite(alpha_err);
-        for phase in PhaseTag::ALL {
-            let ns: Vec<u64> = r
-                .iter()
-                .filter(|x| x.rep.phase == Some(phase) && !x.rep.handover)
-                .map(|x| x.rep.ns)
-                .collect();
-            if !ns.is_empty() {
-                m.step_ns.insert(phase.as_str(), Timing::of(ns));
+        for (phase, h) in PhaseTag::ALL
+            .iter()
+            .map(|p| p.as_str())
+            .chain(["handover"])
+            .zip(&self.timings)
+        {
+            if h.count > 0 {
+                m.step_ns.insert(phase, h.timing());
             }
         }
-        let hand: Vec<u64> = r
-            .iter()
-            .filter(|x| x.rep.handover)
-            .map(|x| x.rep.ns)
-            .collect();
-        if !hand.is_empty() {
-            m.step_ns.insert("handover", Timing::of(hand));
-        }
         m
+    }
+}
+
+/// The `p`-quantile of `v` (nearest rank; NaN when empty), non-finite
+/// values counting as +∞.
+fn percentile(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let i = ((v.len() as f64 - 1.0) * p).round() as usize;
+    let x = v[i];
+    if x.is_finite() {
+        x
+    } else {
+        f64::INFINITY
+    }
+}
+
+impl crate::sampled_loop::RecordSink for MetricsSink {
+    fn record(&mut self, r: &crate::sampled_loop::Record) {
+        let (i, n) = (self.k, self.samples);
+        let m = &mut self.m;
+        let xi = norm(&r.truth.xi[..self.rho]);
+        let last_third = (2 * n) / 3;
+        let last_half = n / 2;
+        if i >= last_third.max(1) {
+            if let Some(prev) = self.last {
+                let d = r.rep.u - prev.rep.u;
+                self.du2 += d * d;
+                self.du_count += 1;
+            }
+        }
+        if i >= last_third {
+            m.xi_norm_max_last_third = m.xi_norm_max_last_third.max(xi);
+        }
+        if i >= last_half {
+            let eta = norm(&r.truth.eta[..self.n_eta]);
+            m.eta_norm_min_last_half = m.eta_norm_min_last_half.min(eta);
+            m.eta_norm_max_last_half = m.eta_norm_max_last_half.max(eta);
+            self.xi2_last_half += xi * xi;
+            self.window_max = self.window_max.max(xi);
+            if (i + 1 - last_half).is_multiple_of(self.window) {
+                self.window_maxima.push(self.window_max);
+                self.window_max = 0.0;
+            }
+            let err = match r.rep.beta_law {
+                Some(b) => ((b - r.truth.beta) / r.truth.beta).abs(),
+                None => f64::INFINITY,
+            };
+            self.track.push(err);
+        }
+        if r.truth.beta.is_finite() {
+            let off = r
+                .rep
+                .beta_law
+                .is_none_or(|b| !(((b - r.truth.beta) / r.truth.beta).abs() <= BETA_TOLERANCE));
+            if off {
+                m.beta_off_5pct_last_t = r.t;
+            }
+        }
+        if r.t < START_WINDOW {
+            m.xi_norm_max_first_10s = m.xi_norm_max_first_10s.max(xi);
+        }
+        m.u_abs_max = m.u_abs_max.max(r.rep.u.abs());
+        // Σ|ξ₁|, scaled by T in `finish`.
+        m.iae_y += r.truth.xi[0].abs();
+        m.u_non_finite |= !r.rep.u.is_finite();
+        m.faulted_samples += usize::from(r.rep.fault.is_some());
+        m.safe_samples += usize::from(matches!(
+            r.rep.phase,
+            Some(PhaseTag::Recovering) | Some(PhaseTag::Refused)
+        ));
+        if let (Some(xh), Some(ah)) = (r.rep.xi_hat, r.rep.alpha_hat) {
+            if m.handover_t.is_nan() {
+                m.handover_t = r.t;
+            }
+            let d: Vec<f64> = (0..self.rho).map(|j| xh[j] - r.truth.xi[j]).collect();
+            self.xi_err.push(norm(&d));
+            self.alpha_err.push((ah - r.truth.alpha).abs());
+        }
+        if r.rep.handover {
+            self.timings[4].add(r.rep.ns);
+        } else if let Some(p) = r.rep.phase {
+            let idx = PhaseTag::ALL.iter().position(|q| *q == p).unwrap_or(0);
+            self.timings[idx].add(r.rep.ns);
+        }
+        self.last = Some(*r);
+        self.k += 1;
     }
 }
 

@@ -18,6 +18,26 @@ pub struct Truth {
     pub beta: f64,
 }
 
+/// An equation of the plant that turned non-finite during a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlantFailure {
+    /// What failed, where and when (names the field).
+    pub message: String,
+    /// The largest |entry| of the state (and input) it failed at: beyond the
+    /// run's divergence bound the loop had already diverged (an x³ overflowing
+    /// during a finite escape), within it the equation itself is at fault
+    /// (ln of a negative, a division by zero).
+    pub state_abs_max: f64,
+}
+
+impl PlantFailure {
+    /// Whether this failure is the plant's own fault in a run whose
+    /// divergence bound is `bound` (see [`PlantFailure::state_abs_max`]).
+    pub fn is_error(&self, bound: f64) -> bool {
+        self.state_abs_max <= bound
+    }
+}
+
 /// A continuous-time SISO plant. `rhs` and `truth` write into their
 /// arguments and must not allocate: they are called four times per RK4
 /// substep.
@@ -43,7 +63,7 @@ pub trait Plant: Send + Sync {
     }
     /// What went wrong in the plant's own equations during a run (e.g. an
     /// expression that turned non-finite from finite inputs), if anything.
-    fn failure(&self) -> Option<String> {
+    fn failure(&self) -> Option<PlantFailure> {
         None
     }
     /// Whether [`Plant::truth`] knows α and β (the oracle needs them).

@@ -5,8 +5,8 @@
 
 use crate::metrics::Metrics;
 use crate::reproduce::{Reproduction, SweepPoint, SWEEP_SEEDS};
-use crate::sampled_loop::Trace;
-use crate::scenario::{Role, RunResult};
+use crate::sampled_loop::{RecordSink, Trace};
+use crate::scenario::Role;
 use anyhow::{Context, Result};
 use plotters::prelude::*;
 use serde_json::{json, Value};
@@ -62,17 +62,60 @@ impl Drop for Staging {
 
 /// Writes a trace as CSV, one [`crate::rows::TraceRow`] per sample.
 pub fn write_trace_csv(path: &Path, trace: &Trace, n_eta: usize) -> Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
-    for record in &trace.records {
-        w.serialize(crate::rows::TraceRow {
-            record,
-            rho: trace.rho,
-            n_eta,
-        })?;
+    let mut w = TraceCsv::create(path, trace.rho, n_eta)?;
+    for r in &trace.records {
+        w.record(r);
     }
-    w.flush()?;
-    Ok(())
+    w.finish()
+}
+
+/// A trace CSV written as the run produces it (a [`RecordSink`]): nothing
+/// is kept in memory. A write error is kept and reported by
+/// [`TraceCsv::finish`].
+pub struct TraceCsv {
+    w: csv::Writer<std::io::BufWriter<std::fs::File>>,
+    rho: usize,
+    n_eta: usize,
+    error: Option<csv::Error>,
+}
+
+impl TraceCsv {
+    /// Creates `path` for a plant of relative degree `rho` with `n_eta`
+    /// internal states.
+    pub fn create(path: &Path, rho: usize, n_eta: usize) -> Result<Self> {
+        let f =
+            std::fs::File::create(path).with_context(|| format!("writing {}", path.display()))?;
+        Ok(Self {
+            w: csv::Writer::from_writer(std::io::BufWriter::new(f)),
+            rho,
+            n_eta,
+            error: None,
+        })
+    }
+
+    /// Flushes the file; the first write error, if any.
+    pub fn finish(mut self) -> Result<()> {
+        if let Some(e) = self.error.take() {
+            return Err(e.into());
+        }
+        self.w.flush()?;
+        Ok(())
+    }
+}
+
+impl RecordSink for TraceCsv {
+    fn record(&mut self, record: &crate::sampled_loop::Record) {
+        if self.error.is_none() {
+            let row = crate::rows::TraceRow {
+                record,
+                rho: self.rho,
+                n_eta: self.n_eta,
+            };
+            if let Err(e) = self.w.serialize(row) {
+                self.error = Some(e);
+            }
+        }
+    }
 }
 
 /// A series of points for a chart.
@@ -171,6 +214,39 @@ pub fn chart(
 ) -> Result<()> {
     let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE)?;
+    draw_chart(&root, title, labels, series, log)?;
+    root.present()?;
+    Ok(())
+}
+
+/// A chart in each of two panels side by side, under one file: (title,
+/// axis labels, series) each, with the same log axes.
+pub fn chart_pair(
+    path: &Path,
+    panels: [(&str, (&str, &str), &[Series]); 2],
+    log: (bool, bool),
+) -> Result<()> {
+    let root = SVGBackend::new(path, (1500, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let areas = root.split_evenly((1, 2));
+    for (area, (title, labels, series)) in areas.iter().zip(panels) {
+        draw_chart(area, title, labels, series, log)?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Draws one chart onto `root`.
+fn draw_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    labels: (&str, &str),
+    series: &[Series],
+    log: (bool, bool),
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
     let ((x0, x1), (y0, y1)) = bounds(series, log);
     macro_rules! draw {
         ($chart:expr) => {{
@@ -220,7 +296,7 @@ pub fn chart(
             .with_key_points(bold)
             .with_light_points(light)
     };
-    let mut builder = ChartBuilder::on(&root);
+    let mut builder = ChartBuilder::on(root);
     builder
         .caption(title, ("sans-serif", 22))
         .margin(12)
@@ -232,7 +308,6 @@ pub fn chart(
         (true, false) => draw!(builder.build_cartesian_2d(logx(), y0..y1)?),
         (true, true) => draw!(builder.build_cartesian_2d(logx(), logy())?),
     }
-    root.present()?;
     Ok(())
 }
 
@@ -286,8 +361,12 @@ pub fn summary_json(rep: &Reproduction) -> Value {
     })
 }
 
-/// The printed comparison table of one case.
-pub fn case_table(name: &str, results: &[RunResult]) -> String {
+/// The printed comparison table of one case: a row per (controller name,
+/// metrics).
+pub fn case_table<'a>(
+    name: &str,
+    results: impl IntoIterator<Item = (&'a str, &'a Metrics)>,
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{name}:");
     let _ = writeln!(
@@ -302,8 +381,7 @@ pub fn case_table(name: &str, results: &[RunResult]) -> String {
         "IAE(y)",
         "step ns"
     );
-    for r in results {
-        let m = &r.metrics;
+    for (controller, m) in results {
         let ns = m
             .step_ns
             .get("running")
@@ -312,7 +390,7 @@ pub fn case_table(name: &str, results: &[RunResult]) -> String {
         let _ = writeln!(
             s,
             "  {:<34} {:>8} {:>11.3e} {:>11.3e} {:>6.3}..{:<5.3} {:>8.3} {:>8.4} {:>10}",
-            r.controller,
+            controller,
             if m.beta_hat.is_finite() {
                 format!("{:.4}", m.beta_hat)
             } else {
@@ -544,7 +622,7 @@ pub fn write_reproduction(stage: &Staging, rep: &Reproduction) -> Result<()> {
             .collect();
         chart(&stage.path(f.file), &(f.title)(), f.axes, &series, f.log)?;
     }
-    write_noise_study(stage, &rep.noise)?;
+    write_noise_study(stage, &rep.noise_rows, &rep.noise)?;
     let summary = summary_json(rep);
     std::fs::write(
         stage.path("summary.json"),
@@ -553,79 +631,150 @@ pub fn write_reproduction(stage: &Staging, rep: &Reproduction) -> Result<()> {
     Ok(())
 }
 
-/// The noise study's table (`noise_study.md`) and figures: band and chatter
-/// against σ in case 1, β̂'s error against σ in case 2 (σ = 0 is drawn at
-/// 1e-5 on the log axis; a median over diverged runs is infinite and not
-/// drawn).
-pub fn write_noise_study(stage: &Staging, cells: &[crate::noise_study::Cell]) -> Result<()> {
-    use crate::noise_study::{table, Contender, Sensor, DURATION, SEEDS};
-    std::fs::write(stage.path("noise_study.md"), table(cells))?;
-    let curve = |case: u8, who: Contender, f: &dyn Fn(&crate::noise_study::Cell) -> f64| {
+/// The reproduction's noise study: the study's files ([`write_study`]) and
+/// β̂'s error against σ in case 2 (`fig_noise_beta_error.svg`; σ = 0 drawn
+/// at 1e-5).
+pub fn write_noise_study(
+    stage: &Staging,
+    rows: &[crate::study::Row],
+    cells: &[crate::study::Cell],
+) -> Result<()> {
+    use crate::study::{Contender, Sensor};
+    write_study(stage, rows, cells)?;
+    let curve = |who: Contender| -> Vec<(f64, f64)> {
         let mut pts: Vec<(f64, f64)> = cells
             .iter()
-            .filter(|c| c.case == case && c.contender == who)
+            .filter(|c| c.scenario == "noise_case2" && c.contender == who)
             .filter_map(|c| match c.sensor {
-                Sensor::Noise(s) => Some((if s > 0.0 { s } else { 1e-5 }, f(c))),
-                Sensor::Adc12 => None,
+                Sensor::Noise(s) => Some((if s > 0.0 { s } else { 1e-5 }, c.beta_error_median)),
+                Sensor::Adc { .. } => None,
             })
             .collect();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         pts
     };
-    let who = [
-        ("paper mode", Contender::Paper, BLUE_),
-        ("robust mode", Contender::Robust, GREEN_),
-        ("ADRC, true b0, omega_o = 20", Contender::Adrc20, ORANGE_),
-        ("ADRC, true b0, omega_o = 50", Contender::Adrc50, RED_),
-    ];
-    for (file, title, ylabel, f) in [
-        (
-            "fig_noise_band.svg",
-            format!("Noise study, case 1: band (median max ||xi|| over the last third, {SEEDS} seeds)"),
-            "band",
-            (&|c: &crate::noise_study::Cell| c.band) as &dyn Fn(&crate::noise_study::Cell) -> f64,
-        ),
-        (
-            "fig_noise_chatter.svg",
-            format!("Noise study, case 1: chatter (median RMS of u(k) - u(k-1), last third, {SEEDS} seeds)"),
-            "chatter",
-            &|c: &crate::noise_study::Cell| c.chatter,
-        ),
-    ] {
-        let series: Vec<Series> = who
-            .iter()
-            .map(|(name, w, color)| Series {
-                name,
-                points: curve(1, *w, f),
-                color: *color,
-                markers: true,
-            })
-            .collect();
-        chart(
-            &stage.path(file),
-            &title,
-            ("noise sigma on y (0 drawn at 1e-5)", ylabel),
-            &series,
-            (true, true),
-        )?;
-    }
-    let beta: Vec<Series> = who[..2]
-        .iter()
-        .map(|(name, w, color)| Series {
-            name,
-            points: curve(2, *w, &|c| c.beta_error_median),
-            color: *color,
-            markers: true,
-        })
-        .collect();
+    let seeds = cells.first().map_or(0, |c| c.seeds);
+    let beta: Vec<Series> = [
+        ("paper mode", Contender::Paper),
+        ("robust mode", Contender::Robust),
+    ]
+    .iter()
+    .map(|(name, who)| Series {
+        name,
+        points: curve(*who),
+        color: contender_color(*who),
+        markers: true,
+    })
+    .collect();
     chart(
         &stage.path("fig_noise_beta_error.svg"),
         &format!(
-            "Noise study, case 2: median |beta_hat - beta|/beta at {DURATION} s ({SEEDS} seeds)"
+            "Noise study, case 2: median |beta_hat - beta|/beta at {} s ({seeds} seeds)",
+            crate::noise_study::duration()
         ),
         ("noise sigma on y (0 drawn at 1e-5)", "relative error"),
         &beta,
         (true, true),
-    )?;
+    )
+}
+
+/// The colour of a study contender in the figures.
+fn contender_color(c: crate::study::Contender) -> RGBColor {
+    use crate::study::Contender::*;
+    match c {
+        Paper => BLUE_,
+        Robust => GREEN_,
+        RobustF32 => RGBColor(23, 190, 207),
+        AdrcB0 { omega_o } if omega_o <= 10.0 => ORANGE_,
+        AdrcB0 { omega_o } if omega_o <= 20.0 => RED_,
+        AdrcB0 { omega_o } if omega_o <= 50.0 => PURPLE_,
+        AdrcB0 { .. } => RGBColor(140, 86, 75),
+    }
+}
+
+/// A study's files: `study.csv` (one row per run), `study.md` (a table per
+/// scenario) and `study_<scenario>.svg` (band and chatter against σ for
+/// each contender, log axes; σ = 0 is drawn a decade below the smallest
+/// σ > 0, and an ADC is not drawn).
+pub fn write_study(
+    stage: &Staging,
+    rows: &[crate::study::Row],
+    cells: &[crate::study::Cell],
+) -> Result<()> {
+    let mut w = csv::Writer::from_path(stage.path("study.csv"))?;
+    for r in rows {
+        w.serialize(crate::rows::StudyRow(r))?;
+    }
+    w.flush()?;
+    let mut md = format!(
+        "### Robust mode against the best ADRC\n\n{}\n",
+        crate::study::comparison(cells)
+    );
+    for name in crate::study::scenario_names(cells) {
+        let _ = writeln!(md, "### {name}\n\n{}", crate::study::table(cells, &name));
+        study_figure(stage, cells, &name)?;
+    }
+    std::fs::write(stage.path("study.md"), md)?;
     Ok(())
+}
+
+/// `study_<scenario>.svg`.
+fn study_figure(stage: &Staging, cells: &[crate::study::Cell], scenario: &str) -> Result<()> {
+    use crate::study::Sensor;
+    let mine: Vec<&crate::study::Cell> = cells.iter().filter(|c| c.scenario == scenario).collect();
+    let smallest = mine
+        .iter()
+        .filter_map(|c| match c.sensor {
+            Sensor::Noise(s) if s > 0.0 => Some(s),
+            _ => None,
+        })
+        .fold(f64::INFINITY, f64::min);
+    let zero_at = if smallest.is_finite() {
+        smallest / 10.0
+    } else {
+        1e-5
+    };
+    let mut contenders: Vec<crate::study::Contender> = Vec::new();
+    for c in &mine {
+        if !contenders.contains(&c.contender) {
+            contenders.push(c.contender);
+        }
+    }
+    let labels: Vec<String> = contenders.iter().map(|c| c.label()).collect();
+    let series = |f: fn(&crate::study::Cell) -> f64| -> Vec<Series> {
+        contenders
+            .iter()
+            .zip(&labels)
+            .map(|(who, name)| {
+                let mut points: Vec<(f64, f64)> = mine
+                    .iter()
+                    .filter(|c| c.contender == *who)
+                    .filter_map(|c| match c.sensor {
+                        Sensor::Noise(s) => Some((if s > 0.0 { s } else { zero_at }, f(c))),
+                        Sensor::Adc { .. } => None,
+                    })
+                    .collect();
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                Series {
+                    name,
+                    points,
+                    color: contender_color(*who),
+                    markers: true,
+                }
+            })
+            .collect()
+    };
+    let seeds = mine.first().map_or(0, |c| c.seeds);
+    let x = format!("noise sigma / y_scale (0 drawn at {zero_at:e})");
+    let (band, chatter) = (series(|c| c.band), series(|c| c.chatter));
+    let band_title = format!("{scenario}: band (median max ||xi||, last third, {seeds} seeds)");
+    let chatter_title = format!("{scenario}: chatter (median RMS of u(k) - u(k-1), last third)");
+    chart_pair(
+        &stage.path(&format!("study_{scenario}.svg")),
+        [
+            (&band_title, (&x, "band"), &band),
+            (&chatter_title, (&x, "chatter"), &chatter),
+        ],
+        (true, true),
+    )
 }

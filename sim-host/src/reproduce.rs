@@ -73,8 +73,10 @@ pub struct Reproduction {
     pub sweep: Vec<SweepPoint>,
     /// Slopes of the sweep.
     pub slopes: Slopes,
-    /// The noise study ([`crate::noise_study`]), 20 seeds per cell.
-    pub noise: Vec<crate::noise_study::Cell>,
+    /// The noise study's runs ([`crate::noise_study`]), 20 seeds per cell.
+    pub noise_rows: Vec<crate::study::Row>,
+    /// Its cells.
+    pub noise: Vec<crate::study::Cell>,
 }
 
 /// The scenario of a sweep point: Δβ = 0 is the paper's case 2 (δ = 0),
@@ -170,11 +172,13 @@ pub fn reproduce() -> Reproduction {
     let mut sweep_points = sweep(BetaPerturbation::None, &SWEEP_T, SWEEP_SEEDS);
     let slopes = slopes(&sweep_points);
     sweep_points.extend(sweep(BetaPerturbation::Sin, &SWEEP_T, SWEEP_SEEDS));
-    let noise = crate::noise_study::study(crate::noise_study::SEEDS);
+    let noise_rows = crate::noise_study::rows(crate::noise_study::SEEDS);
+    let noise = crate::study::cells(&noise_rows);
     Reproduction {
         cases,
         sweep: sweep_points,
         slopes,
+        noise_rows,
         noise,
     }
 }

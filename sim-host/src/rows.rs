@@ -133,3 +133,23 @@ impl Serialize for ReplayRow {
         st.end()
     }
 }
+
+/// One row of `study.csv`: the scenario, the contender, the sensor, σ (in
+/// the units of y), the seed, the metrics of `sweep.csv`, and the β
+/// tracking error.
+pub struct StudyRow<'a>(pub &'a crate::study::Row);
+
+impl Serialize for StudyRow<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let r = self.0;
+        let mut st = s.serialize_struct("study", 6 + METRIC_FIELDS)?;
+        st.serialize_field("scenario", &r.scenario)?;
+        st.serialize_field("contender", &r.contender.label())?;
+        st.serialize_field("sensor", &r.sensor.label())?;
+        st.serialize_field("value", &r.sigma)?;
+        st.serialize_field("seed", &r.seed)?;
+        metric_fields(&mut st, &r.metrics)?;
+        st.serialize_field("beta_tracking_error", &r.metrics.beta_tracking_error)?;
+        st.end()
+    }
+}

@@ -174,16 +174,88 @@ pub struct Trace {
     pub diverged_at: Option<f64>,
 }
 
-/// Runs the loop for `round(duration/T) + 1` samples from state `z0`.
+/// Where the samples of a run go as they are produced: the metrics, a CSV
+/// file, a vector (a [`Trace`]), or several of them.
+pub trait RecordSink {
+    /// One sample, in order.
+    fn record(&mut self, r: &Record);
+}
+
+/// Keeps nothing (the metrics alone are wanted).
+impl RecordSink for () {
+    fn record(&mut self, _: &Record) {}
+}
+
+impl RecordSink for Vec<Record> {
+    fn record(&mut self, r: &Record) {
+        self.push(*r);
+    }
+}
+
+impl<A: RecordSink, B: RecordSink> RecordSink for (A, B) {
+    fn record(&mut self, r: &Record) {
+        self.0.record(r);
+        self.1.record(r);
+    }
+}
+
+impl<S: RecordSink + ?Sized> RecordSink for &mut S {
+    fn record(&mut self, r: &Record) {
+        (**self).record(r);
+    }
+}
+
+/// How a run ended (everything of a [`Trace`] but its samples).
+#[derive(Clone, Debug)]
+pub struct RunEnd {
+    /// Controller name.
+    pub controller: String,
+    /// Final plant state.
+    pub z_final: Vec<f64>,
+    /// The time at which the state or the input turned non-finite or left
+    /// the divergence bound; the run stopped there.
+    pub diverged_at: Option<f64>,
+}
+
+/// The number of samples of a run of `duration` s at period `t`:
+/// round(duration/T) + 1.
+pub fn sample_count(duration: f64, t: f64) -> f64 {
+    (duration / t).round() + 1.0
+}
+
+/// Runs the loop for `round(duration/T) + 1` samples from state `z0`,
+/// keeping every sample (for short runs: figures and tests; long runs
+/// stream into a [`RecordSink`] with [`run_loop`]).
 pub fn simulate(
     plant: &dyn Plant,
     ctl: &mut dyn SampledController,
     z0: &[f64],
     o: &LoopOptions,
 ) -> Trace {
+    let mut records = Vec::with_capacity(sample_count(o.duration, o.t) as usize);
+    let end = run_loop(plant, ctl, z0, o, &mut records);
+    Trace {
+        controller: end.controller,
+        rho: plant.relative_degree(),
+        t: o.t,
+        records,
+        z_final: end.z_final,
+        diverged_at: end.diverged_at,
+    }
+}
+
+/// Runs the loop for `round(duration/T) + 1` samples from state `z0`,
+/// handing each sample to `sink` as it is produced (nothing is kept here).
+pub fn run_loop(
+    plant: &dyn Plant,
+    ctl: &mut dyn SampledController,
+    z0: &[f64],
+    o: &LoopOptions,
+    sink: &mut dyn RecordSink,
+) -> RunEnd {
     let n = plant.dim();
     let mut z = z0.to_vec();
-    let samples = (o.duration / o.t).round() as usize + 1;
+    let samples = sample_count(o.duration, o.t) as usize;
     let delay = o.delay.clamp(0.0, 0.999);
     let (n1, n2) = if delay > 0.0 {
         let n1 = ((delay * o.substeps as f64).round() as usize).clamp(1, o.substeps.max(2) - 1);
@@ -194,7 +266,6 @@ pub fn simulate(
     let mut rk_a = Rk4::new(n, n1.max(1));
     let mut rk_b = Rk4::new(n, n2);
     let mut rng = ChaCha8Rng::seed_from_u64(o.noise_seed);
-    let mut records = Vec::with_capacity(samples);
     let mut stuck: Vec<Option<f64>> = vec![None; o.injections.len()];
     let mut u_prev = 0.0;
     let mut diverged_at = None;
@@ -235,7 +306,7 @@ pub fn simulate(
             }
         }
         let rep = ctl.step(meas, &truth);
-        records.push(Record {
+        sink.record(&Record {
             t,
             y_true,
             y_meas: meas,
@@ -259,11 +330,8 @@ pub fn simulate(
         }
         u_prev = u;
     }
-    Trace {
+    RunEnd {
         controller: ctl.name(),
-        rho: plant.relative_degree(),
-        t: o.t,
-        records,
         z_final: z,
         diverged_at,
     }

@@ -40,11 +40,14 @@ use crate::baselines::{Adrc, Oracle};
 use crate::controllers::{DdflSpec, SampledController};
 use crate::integrate::default_substeps;
 use crate::metrics::Metrics;
+use crate::metrics::MetricsSink;
 use crate::plant::Plant;
 use crate::plants::{
     BetaPerturbation, ExprPlant, ExprSpec, MinimumPhase, PaperPlant, Rho1Plant, Rho3Plant,
 };
-use crate::sampled_loop::{simulate, Injection, LoopOptions, Quantization, Trace};
+use crate::sampled_loop::{
+    run_loop, sample_count, simulate, Injection, LoopOptions, Quantization, RecordSink, Trace,
+};
 use serde::{Deserialize, Serialize};
 
 /// The plant of a scenario.
@@ -183,6 +186,28 @@ pub struct BaselineSpec {
 fn default_omega() -> Option<f64> {
     Some(50.0)
 }
+/// The memory this machine has available (bytes): `MemAvailable` of
+/// /proc/meminfo, or 8 GiB where that cannot be read.
+pub fn available_memory() -> f64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("MemAvailable:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(8.0 * 1024.0 * 1024.0 * 1024.0, |kib| kib * 1024.0)
+}
+
+/// A byte count for a message (`1.2 TB`).
+fn bytes(b: f64) -> String {
+    match b {
+        b if b >= 1e12 => format!("{:.1} TB", b / 1e12),
+        b if b >= 1e9 => format!("{:.1} GB", b / 1e9),
+        b => format!("{:.0} MB", b / 1e6),
+    }
+}
+
 fn default_duration() -> f64 {
     15.0
 }
@@ -216,6 +241,30 @@ pub struct Scenario {
     /// Baselines.
     #[serde(default)]
     pub baselines: BaselineSpec,
+    /// How `ddfl study` runs this scenario.
+    #[serde(default)]
+    pub study: StudyOptions,
+}
+
+/// The `[study]` table: what `ddfl study` needs to know about the plant.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyOptions {
+    /// The typical magnitude of y in its units (> 0, default 1): the study's
+    /// noise levels σ are multiplied by it, so that a plant whose y is in
+    /// millimetres meets the same relative noise as one in metres.
+    #[serde(default = "one")]
+    pub y_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for StudyOptions {
+    fn default() -> Self {
+        Self { y_scale: 1.0 }
+    }
 }
 
 /// What a controller is in a scenario: the one under test or a baseline.
@@ -245,6 +294,9 @@ impl Role {
         }
     }
 }
+
+/// A controller of a scenario with its role.
+pub type RoleController = (Role, Box<dyn SampledController>);
 
 /// One controller's result in a scenario.
 #[derive(Clone, Debug)]
@@ -279,6 +331,7 @@ impl Scenario {
             controller: DdflSpec::paper(t, seed),
             simulation: SimulationSpec::default(),
             baselines: BaselineSpec::default(),
+            study: StudyOptions::default(),
         }
     }
 
@@ -393,6 +446,13 @@ impl Scenario {
                 ));
             }
         }
+        if !(self.study.y_scale.is_finite() && self.study.y_scale > 0.0) {
+            return Err(format!(
+                "study.y_scale: expected a finite value > 0, got {}",
+                self.study.y_scale
+            ));
+        }
+        self.check_memory(MetricsSink::BYTES_PER_SAMPLE, 1)?;
         self.controller.build().map(|_| ())
     }
 
@@ -438,16 +498,49 @@ impl Scenario {
         self.run_with(Role::Ddfl, ctl.as_mut())
     }
 
-    /// Runs `ctl` (any controller) on this scenario's plant and loop, as `role`.
+    /// The samples of a run: round(duration/T) + 1.
+    pub fn samples(&self) -> f64 {
+        sample_count(self.duration, self.controller.t())
+    }
+
+    /// Checks, before a run, that `runs` runs at once keeping
+    /// `bytes_per_sample` each fit in half the memory this machine has
+    /// available; the error names the duration and what it would take.
+    pub fn check_memory(&self, bytes_per_sample: usize, runs: usize) -> Result<(), String> {
+        let samples = self.samples();
+        let need = samples * (bytes_per_sample * runs.max(1)) as f64;
+        let have = available_memory();
+        if samples >= usize::MAX as f64 || need > 0.5 * have {
+            return Err(format!(
+                "duration: {} s at T = {} s is {samples:.3e} samples; {} run(s) at once keep about {} of metrics, \
+                 more than half of the {} this machine has available (shorten the run or lengthen T)",
+                self.duration,
+                self.controller.t(),
+                runs.max(1),
+                bytes(need),
+                bytes(have)
+            ));
+        }
+        Ok(())
+    }
+
+    /// Runs `ctl` (any controller) on this scenario's plant and loop, as
+    /// `role`, keeping the trace (for figures and tests; [`Self::run_streaming`]
+    /// keeps none).
     pub fn run_with(
         &self,
         role: Role,
         ctl: &mut dyn SampledController,
     ) -> Result<RunResult, String> {
+        self.check_memory(
+            MetricsSink::BYTES_PER_SAMPLE + std::mem::size_of::<crate::sampled_loop::Record>(),
+            1,
+        )?;
         let (plant, z0) = self.plant.build()?;
-        let trace = simulate(plant.as_ref(), ctl, &z0, &self.loop_options());
-        if let Some(f) = plant.failure() {
-            return Err(f);
+        let o = self.loop_options();
+        let trace = simulate(plant.as_ref(), ctl, &z0, &o);
+        if let Some(f) = plant.failure().filter(|f| f.is_error(o.divergence_bound)) {
+            return Err(f.message);
         }
         let metrics = Metrics::of(&trace, plant.internal_dim());
         Ok(RunResult {
@@ -458,26 +551,53 @@ impl Scenario {
         })
     }
 
-    /// Runs ddfl and the configured baselines (ddfl first; each result
-    /// carries its [`Role`]).
-    pub fn run_all(&self) -> Result<Vec<RunResult>, String> {
-        let mut out = vec![self.run_ddfl()?];
+    /// Runs `ctl` as `role`, handing each sample to `sink` as it is
+    /// produced (e.g. a CSV writer) and computing the metrics on the way;
+    /// no sample is kept. Returns the controller's name and the metrics.
+    pub fn run_streaming(
+        &self,
+        ctl: &mut dyn SampledController,
+        sink: &mut dyn RecordSink,
+    ) -> Result<(String, Metrics), String> {
+        let (plant, z0) = self.plant.build()?;
+        let o = self.loop_options();
+        let mut metrics = MetricsSink::new(
+            plant.relative_degree(),
+            plant.internal_dim(),
+            o.t,
+            self.samples() as usize,
+        );
+        let end = run_loop(plant.as_ref(), ctl, &z0, &o, &mut (&mut metrics, sink));
+        if let Some(f) = plant.failure().filter(|f| f.is_error(o.divergence_bound)) {
+            return Err(f.message);
+        }
+        Ok((end.controller, metrics.finish(end.diverged_at.is_some())))
+    }
+
+    /// The controllers of [`Self::run_all`], each with its role: ddfl, then
+    /// the configured baselines.
+    pub fn controllers(&self) -> Result<Vec<RoleController>, String> {
+        let mut out: Vec<RoleController> = vec![(Role::Ddfl, self.controller.build()?)];
         if self.oracle_runs()? {
-            out.push(self.run_with(Role::Oracle, &mut Oracle::new(self.controller.gains()))?);
+            out.push((Role::Oracle, Box::new(Oracle::new(self.controller.gains()))));
         }
         if let Some(w) = self.baselines.adrc_omega_o {
-            let mut adrc = Adrc::new(
-                self.controller.gains(),
-                self.controller.t(),
-                w,
-                self.controller.build()?,
-            );
-            out.push(self.run_with(Role::Adrc, &mut adrc)?);
+            let (k, t) = (self.controller.gains(), self.controller.t());
+            let adrc = Adrc::new(k.clone(), t, w, self.controller.build()?);
+            out.push((Role::Adrc, Box::new(adrc)));
             if let Some(b0) = self.baselines.adrc_b0 {
-                let mut twin = Adrc::with_b0(self.controller.gains(), self.controller.t(), w, b0);
-                out.push(self.run_with(Role::AdrcB0, &mut twin)?);
+                out.push((Role::AdrcB0, Box::new(Adrc::with_b0(k, t, w, b0))));
             }
         }
         Ok(out)
+    }
+
+    /// Runs ddfl and the configured baselines (ddfl first; each result
+    /// carries its [`Role`]), keeping their traces.
+    pub fn run_all(&self) -> Result<Vec<RunResult>, String> {
+        self.controllers()?
+            .into_iter()
+            .map(|(role, mut ctl)| self.run_with(role, ctl.as_mut()))
+            .collect()
     }
 }

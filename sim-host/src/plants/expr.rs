@@ -28,7 +28,7 @@
 //! states, a first-ρ−1 right-hand side that is not the chain ξ̇ᵢ = ξᵢ₊₁, and
 //! (during the run) a value that turns non-finite.
 
-use crate::plant::{Plant, Truth, MAX_PART};
+use crate::plant::{Plant, PlantFailure, Truth, MAX_PART};
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
@@ -519,7 +519,7 @@ pub struct ExprPlant {
     /// Parameter values, in slot order after the states, u and t.
     parameters: Vec<f64>,
     /// The first non-finite evaluation, reported after the run.
-    failure: OnceLock<String>,
+    failure: OnceLock<PlantFailure>,
 }
 
 impl ExprPlant {
@@ -682,12 +682,15 @@ impl ExprPlant {
         Ok(())
     }
 
-    fn fail(&self, what: &str, z: &[f64]) {
-        let _ = self.failure.set(format!(
-            "{what} turned non-finite at t = {} s (state {:?})",
-            z[self.n],
-            &z[..self.n]
-        ));
+    fn fail(&self, what: &str, z: &[f64], u: f64) {
+        let _ = self.failure.set(PlantFailure {
+            message: format!(
+                "{what} turned non-finite at t = {} s (state {:?})",
+                z[self.n],
+                &z[..self.n]
+            ),
+            state_abs_max: z[..self.n].iter().fold(u.abs(), |m, v| m.max(v.abs())),
+        });
     }
 }
 
@@ -713,7 +716,7 @@ impl Plant for ExprPlant {
             // (ln of a negative, a division by zero); from a diverged state
             // it is the loop's, and the run reports that itself.
             if !d.is_finite() && buf[..k].iter().all(|v| v.is_finite()) {
-                self.fail(&format!("plant.rhs[{i}]"), z);
+                self.fail(&format!("plant.rhs[{i}]"), z, u);
             }
         }
         dz[self.n] = 1.0;
@@ -742,7 +745,7 @@ impl Plant for ExprPlant {
         z.push(0.0);
         z
     }
-    fn failure(&self) -> Option<String> {
+    fn failure(&self) -> Option<PlantFailure> {
         self.failure.get().cloned()
     }
     fn has_truth(&self) -> bool {

@@ -1,0 +1,651 @@
+//! The noise study on any scenario: paper mode, robust mode (f64 and f32)
+//! and ADRC given the true b0 at several observer bandwidths, against the
+//! measurement noise, several seeds each, all in one parallel run
+//! (`ddfl study`). The reproduction's noise study is a call of it on the
+//! paper's plant ([`crate::noise_study`]).
+//!
+//! **Contenders**, derived from a scenario file's `[controller]`:
+//! - `paper`: the file's controller in paper mode, the paper's method as
+//!   published (no prior: `beta_sign`, `beta_min`, `beta_max` at their
+//!   defaults), when the file gives `m` and `l`;
+//! - `robust`, `robust_f32`: the file's controller in robust mode (it needs
+//!   `beta_sign` and `beta_max`), in f64 and f32. A file in paper mode
+//!   leaves m and l to robust mode's defaults; a file in robust mode keeps
+//!   its own;
+//! - `adrc_b0_w<ω_o>`: ADRC given b0 = `[baselines] adrc_b0`, or else the
+//!   plant's β at the initial state, with the file's gains, at each ω_o.
+//!
+//! **Runs.** Seed s drives the excitation and dither (`seed = s`) and the
+//! noise (`noise_seed = s`). A sensor is white noise of σ × `[study]
+//! y_scale` (in the units of y), or an ADC (bits over a range). The file's
+//! `[simulation]` is kept otherwise; its `[baselines]` are not run.
+
+use crate::baselines::Adrc;
+use crate::controllers::{robust_default_m, DdflSpec, Scalar};
+use crate::metrics::{median_nonfinite_as_inf, median_skipping_nonfinite, Metrics};
+use crate::sampled_loop::Quantization;
+use crate::scenario::Scenario;
+use ddfl_core::Mode;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// The observer bandwidths ω_o (rad/s) of the ADRC contenders by default.
+pub const ADRC_OMEGAS: [f64; 4] = [10.0, 20.0, 50.0, 100.0];
+
+/// A controller of the study (serialized as its [`Contender::label`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Contender {
+    /// ddfl in paper mode.
+    Paper,
+    /// ddfl in robust mode, f64.
+    Robust,
+    /// ddfl in robust mode, f32.
+    RobustF32,
+    /// ADRC given the true b0, at this observer bandwidth (rad/s).
+    AdrcB0 {
+        /// ω_o (rad/s).
+        omega_o: f64,
+    },
+}
+
+impl Serialize for Contender {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.label())
+    }
+}
+
+impl Contender {
+    /// The label in tables, study.csv and summary.json (`robust_f32`,
+    /// `adrc_b0_w20`).
+    pub fn label(self) -> String {
+        match self {
+            Self::Paper => "paper".into(),
+            Self::Robust => "robust".into(),
+            Self::RobustF32 => "robust_f32".into(),
+            Self::AdrcB0 { omega_o } => format!("adrc_b0_w{omega_o}"),
+        }
+    }
+
+    /// Whether this is ddfl (paper or robust mode).
+    pub fn is_ddfl(self) -> bool {
+        !matches!(self, Self::AdrcB0 { .. })
+    }
+}
+
+/// The measurement of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sensor {
+    /// White Gaussian noise of this σ, in units of the scenario's
+    /// `[study] y_scale`.
+    Noise(f64),
+    /// An ADC: `bits` over [lo, hi] (in the units of y), no added noise.
+    Adc {
+        /// Resolution in bits.
+        bits: u32,
+        /// Lower end of the range.
+        lo: f64,
+        /// Upper end of the range.
+        hi: f64,
+    },
+}
+
+impl Sensor {
+    /// A short label (`sigma=1e-3`, `adc12`).
+    pub fn label(self) -> String {
+        match self {
+            Self::Noise(s) => format!("sigma={s:e}"),
+            Self::Adc { bits, .. } => format!("adc{bits}"),
+        }
+    }
+
+    /// σ in the units of y for a plant of `y_scale` (0 for an ADC).
+    pub fn sigma(self, y_scale: f64) -> f64 {
+        match self {
+            Self::Noise(s) => s * y_scale,
+            Self::Adc { .. } => 0.0,
+        }
+    }
+}
+
+/// One scenario of a study, with the contenders its file gives.
+#[derive(Clone, Debug)]
+pub struct StudyScenario {
+    /// The scenario as its file gives it.
+    pub scenario: Scenario,
+    /// The paper-mode controller, when the file gives m and l.
+    pub paper: Option<DdflSpec>,
+    /// The robust-mode controller (f64).
+    pub robust: DdflSpec,
+    /// The b0 the ADRC contenders are given.
+    pub b0: f64,
+}
+
+impl StudyScenario {
+    /// Parses and validates a scenario file's text for the study: the same
+    /// checks and messages as `ddfl scenario`, then what the study needs
+    /// (robust mode's `beta_sign` and `beta_max`, a β for ADRC's b0).
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        let scenario = Scenario::from_toml(text)?;
+        let table: toml::Table = toml::from_str(text).map_err(|e| format!("scenario: {e}"))?;
+        let given = |key: &str| {
+            table
+                .get("controller")
+                .and_then(|c| c.as_table())
+                .is_some_and(|c| c.contains_key(key))
+        };
+        let file = &scenario.controller;
+        let paper = (given("m") && given("l")).then(|| {
+            let mut p = file.clone();
+            let d = ddfl_core::Settings::<f64>::new(p.t(), &p.gains());
+            p.settings.mode = Mode::Paper;
+            p.settings.beta_sign = d.beta_sign;
+            p.settings.beta_min = d.beta_min;
+            p.settings.beta_max = d.beta_max;
+            p
+        });
+        let mut robust = file.clone();
+        if file.settings.mode != Mode::Robust {
+            robust.settings.mode = Mode::Robust;
+            robust.m = robust_default_m(robust.rho);
+            robust.settings.l = None;
+        }
+        if robust.settings.beta_sign.is_none() || robust.settings.beta_max.is_none() {
+            return Err(
+                "controller.beta_sign/beta_max: the study's robust mode needs the sign of beta and a prior (beta_min, beta_max)"
+                    .into(),
+            );
+        }
+        robust.build().map(|_| ())?;
+        let b0 = match scenario.baselines.adrc_b0 {
+            Some(b0) => b0,
+            None => {
+                let (plant, z0) = scenario.plant.build()?;
+                plant.truth(&z0).beta
+            }
+        };
+        if !(b0.is_finite() && b0 != 0.0) {
+            return Err(
+                "baselines.adrc_b0: the study's ADRC needs b0: give plant.beta or baselines.adrc_b0"
+                    .into(),
+            );
+        }
+        Ok(Self {
+            scenario,
+            paper,
+            robust,
+            b0,
+        })
+    }
+
+    /// The contenders of this scenario, in table order.
+    pub fn contenders(&self, omegas: &[f64]) -> Vec<Contender> {
+        let mut v = Vec::new();
+        if self.paper.is_some() {
+            v.push(Contender::Paper);
+        }
+        v.extend([Contender::Robust, Contender::RobustF32]);
+        v.extend(omegas.iter().map(|&omega_o| Contender::AdrcB0 { omega_o }));
+        v
+    }
+
+    /// The scenario of one run (`duration`: an override).
+    pub fn run_scenario(
+        &self,
+        who: Contender,
+        sensor: Sensor,
+        seed: u64,
+        duration: Option<f64>,
+    ) -> Scenario {
+        let mut s = self.scenario.clone();
+        if let Some(d) = duration {
+            s.duration = d;
+        }
+        let mut spec = match who {
+            Contender::Paper => self.paper.clone().unwrap_or_else(|| self.robust.clone()),
+            Contender::RobustF32 => DdflSpec {
+                scalar: Scalar::F32,
+                ..self.robust.clone()
+            },
+            _ => self.robust.clone(),
+        };
+        spec.settings.seed = seed;
+        s.controller = spec;
+        s.simulation.noise_std = sensor.sigma(s.study.y_scale);
+        s.simulation.noise_seed = seed;
+        if let Sensor::Adc { bits, lo, hi } = sensor {
+            s.simulation.quantization = Some(Quantization { bits, lo, hi });
+        }
+        s.baselines.oracle = Some(false);
+        s.baselines.adrc_omega_o = None;
+        s.baselines.adrc_b0 = None;
+        s
+    }
+
+    /// One run's metrics (no trace is kept).
+    pub fn run(
+        &self,
+        who: Contender,
+        sensor: Sensor,
+        seed: u64,
+        duration: Option<f64>,
+    ) -> Result<Metrics, String> {
+        let s = self.run_scenario(who, sensor, seed, duration);
+        let mut ctl: Box<dyn crate::controllers::SampledController> = match who {
+            Contender::AdrcB0 { omega_o } => Box::new(Adrc::with_b0(
+                s.controller.gains(),
+                s.controller.t(),
+                omega_o,
+                self.b0,
+            )),
+            _ => s.controller.build()?,
+        };
+        s.run_streaming(ctl.as_mut(), &mut ()).map(|(_, m)| m)
+    }
+}
+
+/// What a study runs.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The scenarios.
+    pub scenarios: Vec<StudyScenario>,
+    /// The measurements.
+    pub sensors: Vec<Sensor>,
+    /// Seeds 1..=seeds per cell.
+    pub seeds: u64,
+    /// The ADRC contenders' observer bandwidths (rad/s).
+    pub adrc_omegas: Vec<f64>,
+    /// A duration (s) replacing every scenario's.
+    pub duration: Option<f64>,
+    /// Only these contenders (empty: all of each scenario's).
+    pub only: Vec<Contender>,
+}
+
+impl Plan {
+    /// The study of `scenarios` at `sensors`, seeds 1..=`seeds`, every
+    /// contender with ADRC at [`ADRC_OMEGAS`], the scenarios' durations.
+    pub fn new(scenarios: Vec<StudyScenario>, sensors: Vec<Sensor>, seeds: u64) -> Self {
+        Self {
+            scenarios,
+            sensors,
+            seeds,
+            adrc_omegas: ADRC_OMEGAS.to_vec(),
+            duration: None,
+            only: Vec::new(),
+        }
+    }
+}
+
+/// One run of a study: a row of `study.csv`.
+#[derive(Clone, Debug)]
+pub struct Row {
+    /// The scenario's name.
+    pub scenario: String,
+    /// The controller.
+    pub contender: Contender,
+    /// The measurement.
+    pub sensor: Sensor,
+    /// σ in the units of y (0 for an ADC).
+    pub sigma: f64,
+    /// The scenario's `[study] y_scale`.
+    pub y_scale: f64,
+    /// The seed.
+    pub seed: u64,
+    /// The run's metrics.
+    pub metrics: Metrics,
+}
+
+impl Plan {
+    /// Every (scenario, contender, sensor, seed), in table order.
+    fn jobs(&self) -> Vec<(usize, Contender, Sensor, u64)> {
+        let mut jobs = Vec::new();
+        for (i, sc) in self.scenarios.iter().enumerate() {
+            let mut omegas = self.adrc_omegas.clone();
+            for c in &self.only {
+                if let Contender::AdrcB0 { omega_o } = *c {
+                    if !omegas.contains(&omega_o) {
+                        omegas.push(omega_o);
+                    }
+                }
+            }
+            let all = sc.contenders(&omegas);
+            let chosen = all
+                .into_iter()
+                .filter(|c| self.only.is_empty() || self.only.contains(c));
+            for who in chosen {
+                for &sensor in &self.sensors {
+                    for seed in 1..=self.seeds {
+                        jobs.push((i, who, sensor, seed));
+                    }
+                }
+            }
+        }
+        jobs
+    }
+
+    /// The number of runs.
+    pub fn runs(&self) -> usize {
+        self.jobs().len()
+    }
+
+    /// Checks, before any run, that the runs fit in memory (with the
+    /// duration override), as many at once as rayon runs in parallel.
+    pub fn check(&self) -> Result<(), String> {
+        if self.seeds == 0 || self.sensors.is_empty() || self.scenarios.is_empty() {
+            return Err("study: needs at least one scenario, one sensor and one seed".into());
+        }
+        for sc in &self.scenarios {
+            let mut s = sc.scenario.clone();
+            if let Some(d) = self.duration {
+                if !(d.is_finite() && d > s.controller.t()) {
+                    return Err(format!("--duration: expected a value > T, got {d}"));
+                }
+                s.duration = d;
+            }
+            s.check_memory(
+                crate::metrics::MetricsSink::BYTES_PER_SAMPLE,
+                rayon::current_num_threads(),
+            )
+            .map_err(|e| format!("{}: {e}", s.name))?;
+        }
+        Ok(())
+    }
+
+    /// Runs every job in parallel; `tick` is called after each run (a
+    /// progress bar). Rows come back in table order.
+    pub fn run(&self, tick: &(dyn Fn() + Sync)) -> Result<Vec<Row>, String> {
+        self.check()?;
+        self.jobs()
+            .into_par_iter()
+            .map(|(i, contender, sensor, seed)| {
+                let sc = &self.scenarios[i];
+                let metrics = sc
+                    .run(contender, sensor, seed, self.duration)
+                    .map_err(|e| format!("{}: {e}", sc.scenario.name))?;
+                tick();
+                Ok(Row {
+                    scenario: sc.scenario.name.clone(),
+                    contender,
+                    sensor,
+                    sigma: sensor.sigma(sc.scenario.study.y_scale),
+                    y_scale: sc.scenario.study.y_scale,
+                    seed,
+                    metrics,
+                })
+            })
+            .collect()
+    }
+}
+
+/// The statistics of one (scenario, contender, sensor) over its seeds.
+#[derive(Clone, Debug, Serialize)]
+pub struct Cell {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller.
+    pub contender: Contender,
+    /// Measurement.
+    pub sensor: Sensor,
+    /// σ in the units of y.
+    pub sigma: f64,
+    /// The scenario's `[study] y_scale`.
+    pub y_scale: f64,
+    /// Seeds run.
+    pub seeds: u64,
+    /// Runs that diverged.
+    pub diverged: usize,
+    /// Runs whose β in force (the law's) at the end has the wrong sign.
+    pub wrong_sign: usize,
+    /// Runs that ended on the prior (robust) or refused (paper).
+    pub refused: usize,
+    /// Median over the runs of max‖ξ‖ over the last third (a diverged run
+    /// counts as ∞).
+    pub band: f64,
+    /// Median chatter (RMS of u(k) − u(k−1) over the last third; diverged:
+    /// ∞).
+    pub chatter: f64,
+    /// Median |β̂ − β|/|β| at the end of the run (ddfl only; NaN for ADRC).
+    pub beta_error_median: f64,
+    /// 95th percentile of that error.
+    pub beta_error_p95: f64,
+    /// The largest of those errors.
+    pub beta_error_max: f64,
+    /// Median of the runs' β tracking error (median over the last half of
+    /// |β_law − β|/|β|; diverged: ∞).
+    pub beta_tracking_median: f64,
+    /// Median of the runs' 98th percentile of that error.
+    pub beta_tracking_p98_median: f64,
+    /// Median and largest of the start's peak (max ‖ξ‖ over the first
+    /// 10 s; diverged: ∞).
+    pub start_peak_median: f64,
+    /// See `start_peak_median`.
+    pub start_peak_max: f64,
+    /// Median RMS ‖ξ‖ over the last half.
+    pub xi_rms_median: f64,
+    /// Median of the runs' median 60-second-window maximum of ‖ξ‖ over the
+    /// last half.
+    pub window_max_median: f64,
+    /// Median of the last time the β tracking error exceeded 5 %.
+    pub beta_off_5pct_last_t_median: f64,
+}
+
+/// The `p`-quantile (nearest rank) of `v`; NaN when empty.
+pub fn percentile(mut v: Vec<f64>, p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let i = ((v.len() as f64 - 1.0) * p).round() as usize;
+    v[i]
+}
+
+/// The cell of the rows `runs` (one contender, one sensor, one scenario).
+pub fn cell(runs: &[&Row]) -> Cell {
+    let first = runs[0];
+    let ms: Vec<&Metrics> = runs.iter().map(|r| &r.metrics).collect();
+    let who = first.contender;
+    let errs: Vec<f64> = ms
+        .iter()
+        .filter(|m| who.is_ddfl() && m.beta_hat.is_finite())
+        .map(|m| m.beta_rel_error())
+        .collect();
+    let state = |f: fn(&Metrics) -> f64| {
+        median_nonfinite_as_inf(
+            ms.iter()
+                .map(|m| if m.diverged { f64::INFINITY } else { f(m) })
+                .collect(),
+        )
+    };
+    let start: Vec<f64> = ms.iter().map(|m| m.xi_norm_max_first_10s).collect();
+    Cell {
+        scenario: first.scenario.clone(),
+        contender: who,
+        sensor: first.sensor,
+        sigma: first.sigma,
+        y_scale: first.y_scale,
+        seeds: runs.len() as u64,
+        diverged: ms.iter().filter(|m| m.diverged).count(),
+        wrong_sign: ms.iter().filter(|m| m.law_sign_wrong()).count(),
+        refused: ms.iter().filter(|m| m.refused || m.beta_from_prior).count(),
+        band: state(|m| m.xi_norm_max_last_third),
+        chatter: state(|m| m.chatter),
+        beta_error_median: if errs.is_empty() {
+            f64::NAN
+        } else {
+            median_skipping_nonfinite(errs.clone())
+        },
+        beta_error_p95: percentile(errs.clone(), 0.95),
+        beta_error_max: errs.iter().copied().fold(f64::NAN, f64::max),
+        beta_tracking_median: state(|m| m.beta_tracking_error),
+        beta_tracking_p98_median: state(|m| m.beta_tracking_p98),
+        start_peak_median: median_nonfinite_as_inf(start.clone()),
+        start_peak_max: start.iter().copied().fold(0.0, |a, b| {
+            if b.is_nan() {
+                f64::INFINITY
+            } else {
+                a.max(b)
+            }
+        }),
+        xi_rms_median: state(|m| m.xi_rms_last_half),
+        window_max_median: state(|m| m.xi_window_max_median_last_half),
+        beta_off_5pct_last_t_median: median_skipping_nonfinite(
+            ms.iter().map(|m| m.beta_off_5pct_last_t).collect(),
+        ),
+    }
+}
+
+/// The cells of `rows`, in table order (rows of one cell are adjacent, as
+/// [`Plan::run`] returns them).
+pub fn cells(rows: &[Row]) -> Vec<Cell> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < rows.len() {
+        let same = |r: &Row| {
+            r.scenario == rows[i].scenario
+                && r.contender == rows[i].contender
+                && r.sensor == rows[i].sensor
+        };
+        let group: Vec<&Row> = rows[i..].iter().take_while(|r| same(r)).collect();
+        i += group.len();
+        out.push(cell(&group));
+    }
+    out
+}
+
+/// A Markdown cell value: 4 significant digits, "–" for NaN.
+fn num(x: f64) -> String {
+    if x.is_nan() {
+        "–".into()
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+fn pct(x: f64) -> String {
+    if x.is_finite() {
+        format!("{:.2} %", 100.0 * x)
+    } else if x.is_nan() {
+        "–".into()
+    } else {
+        "inf".into()
+    }
+}
+
+/// The table of one scenario's cells (Markdown): per (contender, sensor)
+/// the diverged and wrong-sign counts, the windows on the prior, the
+/// median band, chatter, β error at the end, β tracking error and the
+/// start's peak.
+pub fn table(cells: &[Cell], scenario: &str) -> String {
+    let mut out = String::from(
+        "| contender | sensor | σ | diverged | wrong sign | on prior/refused | band | chatter | β̂ error | β tracking | start peak (median / max) |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for c in cells.iter().filter(|c| c.scenario == scenario) {
+        out.push_str(&format!(
+            "| {} | {} | {:.0e} | {}/{} | {} | {} | {} | {} | {} | {} | {} / {} |\n",
+            c.contender.label(),
+            c.sensor.label(),
+            c.sigma,
+            c.diverged,
+            c.seeds,
+            c.wrong_sign,
+            c.refused,
+            num(c.band),
+            num(c.chatter),
+            pct(c.beta_error_median),
+            pct(c.beta_tracking_median),
+            num(c.start_peak_median),
+            num(c.start_peak_max),
+        ));
+    }
+    out
+}
+
+/// The scenarios of `cells`, in order.
+pub fn scenario_names(cells: &[Cell]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for c in cells {
+        if !names.contains(&c.scenario) {
+            names.push(c.scenario.clone());
+        }
+    }
+    names
+}
+
+/// The band robust mode is held to in a cell: the best ADRC's (the
+/// smallest among the tunings that lost no run), and without noise at
+/// least 1e-6 × the y scale (below that a band is rounding, not control).
+pub fn band_target(best_adrc: f64, c: &Cell) -> f64 {
+    if c.sigma == 0.0 && matches!(c.sensor, Sensor::Noise(_)) {
+        best_adrc.max(1e-6 * c.y_scale)
+    } else {
+        best_adrc
+    }
+}
+
+/// Robust mode (f64) against the best ADRC, one row per (scenario, noise
+/// level): robust mode's band and chatter; the ADRC with the smallest band
+/// among those that lost no run, its ω_o and band (at σ = 0 at least 1e-6 ×
+/// the y scale: [`band_target`]); their ratio; the ADRC
+/// tunings that have both a smaller band and a smaller chatter (robust mode
+/// is dominated by them); and robust mode's lost runs. Markdown.
+pub fn comparison(cells: &[Cell]) -> String {
+    let mut out = String::from(
+        "| scenario | σ | robust: diverged | band | chatter | best ADRC (ω_o) | target band | band ÷ target | dominated by | β tracking |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for c in cells.iter().filter(|c| c.contender == Contender::Robust) {
+        let adrc: Vec<&Cell> = cells
+            .iter()
+            .filter(|a| {
+                a.scenario == c.scenario
+                    && a.sensor == c.sensor
+                    && matches!(a.contender, Contender::AdrcB0 { .. })
+            })
+            .collect();
+        let best = adrc
+            .iter()
+            .filter(|a| a.diverged == 0)
+            .min_by(|a, b| a.band.total_cmp(&b.band));
+        let dominated: Vec<String> = adrc
+            .iter()
+            .filter(|a| band_target(a.band, c) < c.band && a.chatter < c.chatter)
+            .map(|a| {
+                a.contender
+                    .label()
+                    .trim_start_matches("adrc_b0_")
+                    .to_string()
+            })
+            .collect();
+        let (label, band) = match best {
+            Some(b) => (
+                b.contender
+                    .label()
+                    .trim_start_matches("adrc_b0_")
+                    .to_string(),
+                band_target(b.band, c),
+            ),
+            None => ("none (all lose runs)".into(), f64::NAN),
+        };
+        out.push_str(&format!(
+            "| {} | {} | {}/{} | {} | {} | {label} | {} | {} | {} | {} |\n",
+            c.scenario,
+            c.sensor.label(),
+            c.diverged,
+            c.seeds,
+            num(c.band),
+            num(c.chatter),
+            num(band),
+            if band.is_finite() && band > 0.0 {
+                format!("{:.2}", c.band / band)
+            } else {
+                "–".into()
+            },
+            if dominated.is_empty() {
+                "–".into()
+            } else {
+                dominated.join(", ")
+            },
+            pct(c.beta_tracking_median),
+        ));
+    }
+    out
+}

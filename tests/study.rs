@@ -1,0 +1,173 @@
+//! `ddfl study`: the family of plants in `scenarios/family/` under robust
+//! mode (the safety of every plant it covers), the same numbers as the
+//! reproduction's noise study, clear errors before any run, and memory
+//! bounded by the scenario's length.
+//!
+//! Statistical model of the family check: each seed is an independent draw
+//! of the excitation, the dither and the noise, and a run's safety (it
+//! does not diverge, the law's β has the plant's sign) is a per-run event.
+//! The 20-seed study (docs/robust-mode.md, "The family") has no such event
+//! in the cells of the covered plants, so any in the 3 seeds here fails.
+mod common;
+use common::tmp_dir;
+use ddfl::sim::cli::{run, Cli, Command};
+use ddfl::sim::study::{cells, Contender, Plan, Sensor, StudyScenario};
+use std::path::{Path, PathBuf};
+
+/// The family's plants that robust mode does not yet hold at every σ ≤
+/// 1e-2 in f64 and f32 (the robust-mode issue empties this list).
+const NOT_YET_COVERED: &[&str] = &["r2_micro_stage", "r3_vdp", "r4_two_masses"];
+
+fn family() -> Vec<(String, PathBuf)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/family");
+    let mut files: Vec<(String, PathBuf)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), p))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn robust_mode_is_safe_on_every_covered_plant_of_the_family() {
+    let files = family();
+    assert!(files.len() >= 10, "the family has {} plants", files.len());
+    let scenarios: Vec<StudyScenario> = files
+        .iter()
+        .map(|(_, p)| StudyScenario::from_toml(&std::fs::read_to_string(p).unwrap()).unwrap())
+        .collect();
+    let sensors = [0.0, 1e-4, 1e-3, 1e-2].map(Sensor::Noise).to_vec();
+    let plan = Plan {
+        only: vec![Contender::Robust, Contender::RobustF32],
+        ..Plan::new(scenarios, sensors, 3)
+    };
+    let cells = cells(&plan.run(&|| {}).unwrap());
+    let mut failed = Vec::new();
+    for c in &cells {
+        let covered = !NOT_YET_COVERED.contains(&c.scenario.as_str());
+        let safe = c.diverged == 0 && c.wrong_sign == 0;
+        eprintln!(
+            "{} {} {}: diverged {}/{}, wrong sign {}, band {:.3e}{}",
+            c.scenario,
+            c.contender.label(),
+            c.sensor.label(),
+            c.diverged,
+            c.seeds,
+            c.wrong_sign,
+            c.band,
+            if covered { "" } else { " (not yet covered)" }
+        );
+        if covered && !safe {
+            failed.push(format!(
+                "{} {} {}",
+                c.scenario,
+                c.contender.label(),
+                c.sensor.label()
+            ));
+        }
+    }
+    for name in NOT_YET_COVERED {
+        assert!(
+            files.iter().any(|(n, _)| n == name),
+            "{name} is not a family plant"
+        );
+    }
+    assert!(failed.is_empty(), "unsafe cells: {failed:?}");
+}
+
+/// `ddfl study` on the noise study's files gives the reproduction's numbers
+/// (the same code, the same seeds): every row of study.csv equals the
+/// corresponding run of `noise_study::rows`.
+#[test]
+fn ddfl_study_gives_the_reproductions_noise_study() {
+    let dir = tmp_dir("study-noise");
+    let out = dir.join("out");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    run(Cli {
+        out: out.clone(),
+        command: Some(Command::Study {
+            files: vec![
+                root.join("scenarios/noise_case1.toml"),
+                root.join("scenarios/noise_case2.toml"),
+            ],
+            sigmas: ddfl::sim::noise_study::SIGMAS.to_vec(),
+            seeds: 2,
+            duration: None,
+            adc: vec!["12:-5:5".into()],
+            adrc_omegas: ddfl::sim::study::ADRC_OMEGAS.to_vec(),
+        }),
+    })
+    .unwrap();
+    let mut rd = csv::Reader::from_path(out.join("study.csv")).unwrap();
+    let header = rd.headers().unwrap().clone();
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let rows = ddfl::sim::noise_study::rows(2);
+    let csv_rows: Vec<csv::StringRecord> = rd.records().map(Result::unwrap).collect();
+    assert_eq!(csv_rows.len(), rows.len());
+    for (rec, r) in csv_rows.iter().zip(&rows) {
+        assert_eq!(&rec[col("scenario")], r.scenario);
+        assert_eq!(&rec[col("contender")], r.contender.label());
+        assert_eq!(rec[col("seed")].parse::<u64>().unwrap(), r.seed);
+        for (name, value) in [
+            ("beta_hat", r.metrics.beta_hat),
+            ("xi_norm_max_last_third", r.metrics.xi_norm_max_last_third),
+            ("chatter", r.metrics.chatter),
+            ("beta_tracking_error", r.metrics.beta_tracking_error),
+        ] {
+            let got: f64 = rec[col(name)].parse().unwrap();
+            assert!(
+                got.to_bits() == value.to_bits() || (got.is_nan() && value.is_nan()),
+                "{} {} seed {} {name}: {got} vs {value}",
+                r.scenario,
+                r.contender.label(),
+                r.seed
+            );
+        }
+    }
+}
+
+/// A bad file gives the error `ddfl scenario` gives, and nothing is
+/// written; a run too long for the machine is refused before it starts.
+#[test]
+fn a_bad_study_is_refused_before_any_run_and_writes_nothing() {
+    let dir = tmp_dir("study-bad");
+    let good = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/family/r2_state_gain.toml"),
+    )
+    .unwrap();
+    let bad = good.replace("T = 0.01", "T = -0.01");
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, &bad).unwrap();
+    let out = dir.join("out");
+    let study = |file: PathBuf| Cli {
+        out: out.clone(),
+        command: Some(Command::Study {
+            files: vec![file],
+            sigmas: vec![0.0],
+            seeds: 1,
+            duration: None,
+            adc: vec![],
+            adrc_omegas: vec![20.0],
+        }),
+    };
+    let scenario = |file: PathBuf| Cli {
+        out: out.clone(),
+        command: Some(Command::Scenario { file }),
+    };
+    let e_study = format!("{:#}", run(study(file.clone())).unwrap_err());
+    let e_scenario = format!("{:#}", run(scenario(file)).unwrap_err());
+    assert_eq!(e_study, e_scenario);
+    assert!(e_study.contains("controller.T"), "{e_study}");
+    assert!(!out.exists());
+    // A duration of 1e9 s: about 1e11 samples, refused with the memory it
+    // would need, before any run (and by `ddfl scenario` too).
+    let long = dir.join("long.toml");
+    std::fs::write(&long, good.replace("duration = 30.0", "duration = 1e9")).unwrap();
+    for cli in [study(long.clone()), scenario(long.clone())] {
+        let e = format!("{:#}", run(cli).unwrap_err());
+        assert!(e.contains("duration") && e.contains("available"), "{e}");
+        assert!(!out.exists());
+    }
+}
