@@ -36,7 +36,7 @@ fn robust_on(
     let (mut band, mut chatter) = (Vec::new(), Vec::new());
     for seed in seeds {
         let mut s = scenario(1, who, sensor, seed);
-        s.controller.settings.alpha_drift = q;
+        s.controller.settings.alpha_drift = Some(q);
         let m = s.run_ddfl().expect("valid scenario").metrics;
         let (b, c) = if m.diverged {
             (f64::INFINITY, f64::INFINITY)

@@ -35,7 +35,7 @@ fn bands_on(
     let (mut nominal, mut dropped, mut div0, mut div1) = (Vec::new(), Vec::new(), 0, 0);
     let run = |mut s: Scenario, n: &mut usize| {
         if let Some(q) = q {
-            s.controller.settings.alpha_drift = q;
+            s.controller.settings.alpha_drift = Some(q);
         }
         let m = s.run_ddfl().expect("valid scenario").metrics;
         if m.diverged {

@@ -86,7 +86,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
             acceptance,
             beta_prior: prior.robust_start(),
             observer,
-            dither: (s.dither_amplitude > F::zero()).then_some((s.dither_amplitude, s.dither_hold)),
+            dither: {
+                let a = s.dither_amplitude.unwrap_or(s.excitation.level());
+                (a > F::zero()).then_some((a, s.dither_hold))
+            },
             // `l` ≤ MAX_COLUMNS < 2^16, checked above.
             l: l as u16,
             rate_step,

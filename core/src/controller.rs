@@ -521,7 +521,9 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             let start = first.unwrap_or(crate::observer::Start {
                 beta: o.beta_law,
                 beta_variance: om.beta_max * om.beta_max,
-                residual_variance: o.r * om.unit * om.residual_per_sigma2,
+                residual_variance: o.r * o.unit * om.residual_per_sigma2,
+                // The unit in force (authority² per unit when derived).
+                authority2: o.unit / om.unit,
             });
             o.init(om, &self.config.model, &self.state.window, start, (&q, c));
         }
@@ -681,6 +683,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
                 beta: beta_hat,
                 beta_variance: if var.is_finite() { var } else { wide },
                 residual_variance: res,
+                authority2: {
+                    let a = beta_hat * self.config.excitation.level();
+                    a * a
+                },
             };
         }
         // The filter's input gain is clamped into the lower half of the prior
@@ -710,6 +716,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
                 wide
             },
             residual_variance: res,
+            authority2: {
+                let a = om.beta_center * self.config.excitation.level();
+                a * a
+            },
         }
     }
 
@@ -807,10 +817,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     /// `y_resolution`/√12.
     pub fn noise_level(&self) -> Option<F> {
         match &self.state.stage {
-            Stage::Observing(o) => {
-                let om = &self.config.observer;
-                Some((o.r * om.unit).root())
-            }
+            Stage::Observing(o) => Some((o.r * o.unit).root()),
             _ => None,
         }
     }

@@ -150,6 +150,16 @@ impl<F: Real> Excitation<F> {
         }
     }
 
+    /// The excitation's level: σ of the Gaussian, the PRBS's amplitude
+    /// (units of u). Robust mode sizes its dither, and measures α's drift,
+    /// by it.
+    pub fn level(&self) -> F {
+        match *self {
+            Self::Gaussian { std_dev, .. } => std_dev,
+            Self::Prbs { amplitude, .. } => amplitude,
+        }
+    }
+
     /// The same shape in another scalar type (values rounded to nearest).
     pub fn to_scalar<G: Real>(&self) -> Excitation<G> {
         let c = |x: F| G::from_f64(x.to_f64());

@@ -8,6 +8,15 @@
 //! `q` ([`crate::Settings::alpha_drift`]), y(k) = ξ₁(k) + v(k), v white of
 //! variance σ². β is the one parameter.
 //!
+//! **Units.** No default carries the units of a plant: q is derived at the
+//! start from the input's authority, q = [`ALPHA_DRIFT_PER_AUTHORITY`]·
+//! (β̂·a)²·ω_c (a the excitation's level, ω_c = |K₀|^{1/ρ}); the dither's
+//! amplitude is a; the exploration time and the IV's memory are counts of
+//! closed-loop time constants 1/ω_c. Scaling u by c (β, its prior ÷ c; the
+//! excitation and the u limits × c) or y by c (ξ, α, β, σ, the prior, the
+//! y bounds × c) scales the trajectory and nothing else
+//! (`tests/robust_units.rs`: bit-identical for c = 2⁻⁵).
+//!
 //! **Scaling.** Everything runs on z = D·x, D = diag(1, T, …, T^ρ), time in
 //! samples: the zero-order-hold step is z ← Ã·z + g·ζ·u with the constant
 //! Ã[i][j] = 1/(j−i)!, g = (1/ρ!, …, 1, 0) and ζ = β·T^ρ; the process noise
@@ -48,7 +57,8 @@
 //! bound β̂ + 2·SE (clamped into [β_min, β_max]; over-estimating β is the
 //! safe side) by at most [`SLEW`] relative per sample.
 //!
-//! **Dither.** Full amplitude ([`crate::Settings::dither_amplitude`]) until
+//! **Dither.** Full amplitude ([`crate::Settings::dither_amplitude`], by
+//! default the excitation's level) until
 //! β̂'s relative standard error is below
 //! [`crate::Settings::beta_accuracy`], then in proportion to it; after
 //! [`crate::Settings::exploration_time`] a fraction [`TAIL`] of that.
@@ -84,6 +94,16 @@ pub(crate) const ACCEPT_STANDARD_ERRORS: f64 = 4.0;
 /// Standard errors above the window's β̂ at which the law starts.
 const START_UCB: f64 = 2.0;
 
+/// The derived defaults' time scales, in closed-loop time constants 1/ω_c
+/// (ω_c = |K₀|^{1/ρ}): the exploration time and the IV's memory.
+const EXPLORATION_TIME_CONSTANTS: f64 = 70.0;
+const FORGETTING_TIME_CONSTANTS: f64 = 270.0;
+
+/// The derived α drift per (β̂·a)²·ω_c (`Settings::alpha_drift`): α's
+/// random walk moves it by half the input's authority β̂·a per
+/// closed-loop time constant.
+const ALPHA_DRIFT_PER_AUTHORITY: f64 = 0.25;
+
 /// The memory (samples) of the innovation variance that re-measures σ² at
 /// the end of the exploration time.
 const NOISE_MEMORY: f64 = 100.0;
@@ -107,8 +127,9 @@ pub(crate) struct Observer<F, const N: usize> {
     pub(crate) gain: [F; N],
     /// P⁻ (units of q·T^{2ρ+1}), until frozen.
     pub(crate) p: [[F; N]; N],
-    /// r = σ̂²/(q·T^{2ρ+1}).
+    /// r = σ̂²/(q·T^{2ρ+1}), and the unit q·T^{2ρ+1}.
     pub(crate) r: F,
+    pub(crate) unit: F,
     pub(crate) steps: u16,
     pub(crate) frozen: bool,
     /// ζ̂ = T^ρ·β̂: the IV estimate; ζ_f: the value the filter predicts with.
@@ -168,8 +189,11 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     pub(crate) t_pow: [F; N],
     /// K̃_j = K_j·T^{ρ−j}: the gains on z (for the dither's response).
     pub(crate) k_z: [F; N],
-    /// q·T^{2ρ+1}: the covariance unit.
+    /// The covariance unit q·T^{2ρ+1}: given (`alpha_drift`), or per unit
+    /// (β̂·a)² (derived; [`Observer::init`] multiplies it in), with the
+    /// flag saying which.
     pub(crate) unit: F,
+    pub(crate) unit_per_authority: bool,
     /// C(2ρ+2, ρ+1): the certificate's residual variance per σ².
     pub(crate) residual_per_sigma2: F,
     /// Floor of σ² (y_resolution²/12).
@@ -213,17 +237,17 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
         st: &crate::Settings<F>,
         prior: &crate::identification::Prior<F>,
     ) -> Result<Self, crate::ConfigError> {
-        let ok = st.alpha_drift.is_finite()
-            && st.alpha_drift > F::zero()
-            && st.forgetting_time.is_finite()
-            && st.forgetting_time > F::from_f64(2.0) * st.sample_period
-            && st.dither_amplitude.is_finite()
-            && st.dither_amplitude >= F::zero()
+        let positive = |x: Option<F>| x.is_none_or(|x| x.is_finite() && x > F::zero());
+        let non_negative = |x: Option<F>| x.is_none_or(|x| x.is_finite() && x >= F::zero());
+        let ok = positive(st.alpha_drift)
+            && st
+                .forgetting_time
+                .is_none_or(|x| x.is_finite() && x > F::from_f64(2.0) * st.sample_period)
+            && non_negative(st.dither_amplitude)
             && st.dither_hold >= 1
             && st.beta_accuracy.is_finite()
             && st.beta_accuracy > F::zero()
-            && st.exploration_time.is_finite()
-            && st.exploration_time >= F::zero();
+            && non_negative(st.exploration_time);
         if !ok {
             return Err(crate::ConfigError::Robust);
         }
@@ -250,9 +274,22 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
         for j in 0..N {
             binom = binom * (2 * N - j) as f64 / (j + 1) as f64;
         }
-        let lambda = 1.0 - t / st.forgetting_time.to_f64();
+        // ω_c = |K₀|^{1/ρ} (rad/s), the closed loop's bandwidth: the unit
+        // of the derived time scales.
+        let k0 = st
+            .gains
+            .first()
+            .map_or(1.0, |x| libm::fabs(Real::to_f64(*x)));
+        let omega_c = libm::pow(k0, 1.0 / rho as f64);
+        let seconds = |x: Option<F>, constants: f64| x.map_or(constants / omega_c, |x| x.to_f64());
+        let lambda = 1.0 - t / seconds(st.forgetting_time, FORGETTING_TIME_CONSTANTS);
         let y_res = st.y_resolution.to_f64();
-        let explore = libm::round(st.exploration_time.to_f64() / t);
+        let explore = libm::round(seconds(st.exploration_time, EXPLORATION_TIME_CONSTANTS) / t);
+        let t_2rho1 = libm::pow(t, (2 * rho + 1) as f64);
+        let (unit, unit_per_authority) = match st.alpha_drift {
+            Some(q) => (q.to_f64() * t_2rho1, false),
+            None => (ALPHA_DRIFT_PER_AUTHORITY * omega_c * t_2rho1, true),
+        };
         let sign = if st.beta_sign == Some(crate::Sign::Negative) {
             -F::one()
         } else {
@@ -267,7 +304,8 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             inv_t_pow,
             t_pow,
             k_z,
-            unit: F::from_f64(st.alpha_drift.to_f64() * libm::pow(t, (2 * rho + 1) as f64)),
+            unit: F::from_f64(unit),
+            unit_per_authority,
             residual_per_sigma2: F::from_f64(libm::round(binom)),
             sigma2_floor: F::from_f64(y_res * y_res / 12.0),
             lambda: F::from_f64(lambda),
@@ -399,6 +437,10 @@ pub(crate) struct Start<F> {
     pub(crate) beta: F,
     pub(crate) beta_variance: F,
     pub(crate) residual_variance: F,
+    /// The square of the input's authority, (β·a)² (a the excitation's
+    /// level), that a derived α drift is measured against: β the window's
+    /// β̂, or the prior's logarithmic centre after a refused window.
+    pub(crate) authority2: F,
 }
 
 impl<F: Real, const N: usize> Observer<F, N> {
@@ -412,6 +454,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             gain: [z; N],
             p: [[z; N]; N],
             r: z,
+            unit: z,
             steps: 0,
             frozen: false,
             zeta: z,
@@ -459,11 +502,17 @@ impl<F: Real, const N: usize> Observer<F, N> {
         } else {
             om.sigma2_floor
         };
-        let r = sigma2 / om.unit;
+        let unit = if om.unit_per_authority {
+            om.unit * start.authority2
+        } else {
+            om.unit
+        };
+        let r = sigma2 / unit;
         let r = if r.is_finite() { r } else { F::one() };
         let z = F::zero();
         // Every field is (re)set below; no second observer on the stack.
         self.r = r;
+        self.unit = unit;
         self.steps = 0;
         self.frozen = false;
         self.m = z;
@@ -509,7 +558,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.beta_law = beta_law;
         self.inv_beta_law = F::one() / beta_law;
         // The IV's P is a variance per unit innovation variance.
-        let e2 = r * om.unit;
+        let e2 = r * unit;
         let e2 = if e2 > z {
             e2
         } else {
@@ -619,8 +668,8 @@ impl<F: Real, const N: usize> Observer<F, N> {
         if corrected && self.seen == om.exploration_samples {
             // The end of exploration: σ² from the innovations (Mehra),
             // now that β̂ is in force; the recursion converges again.
-            let r = self.e2_fast / om.unit - self.p[0][0];
-            let floor = om.sigma2_floor / om.unit;
+            let r = self.e2_fast / self.unit - self.p[0][0];
+            let floor = om.sigma2_floor / self.unit;
             if r.is_finite() {
                 self.r = if r > floor { r } else { floor };
                 self.frozen = false;
@@ -650,9 +699,10 @@ impl<F: Real, const N: usize> Observer<F, N> {
     /// s₀, instrument ζ = s_d,₀, pseudo-target e + ψ·ζ_f.
     #[inline(always)]
     fn iv_step(&mut self, om: &ObserverModel<F, N>, e: F) {
-        let ([psi, inst], lambda) = (self.s[0], om.lambda);
+        let [psi, inst] = self.s[0];
+        let (lambda, inv_lambda) = (om.lambda, om.inv_lambda);
         let e_sq = e * e;
-        self.e2 = lambda * self.e2 + om.one_minus_lambda * e_sq;
+        self.e2 = om.lambda * self.e2 + om.one_minus_lambda * e_sq;
         if self.seen <= om.exploration_samples {
             self.e2_fast = self.e2_fast + F::from_f64(1.0 / NOISE_MEMORY) * (e_sq - self.e2_fast);
         }
@@ -670,7 +720,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let inv = F::one() / den;
         let target = e + psi * self.zeta_f;
         self.zeta = self.zeta + pz * (target - psi * self.zeta) * inv;
-        self.piv = (self.piv - pz * psi * self.piv * inv) * om.inv_lambda;
+        self.piv = (self.piv - pz * psi * self.piv * inv) * inv_lambda;
     }
 
     /// The gate: ζ_f towards ζ̂ while β̂ fixes the declared sign by

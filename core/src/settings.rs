@@ -154,25 +154,30 @@ pub struct Settings<F> {
     /// Robust mode: intensity q of the random walk that the Kalman filter
     /// assumes for α (E\[(α(t+h) − α(t))²\] = q·h, in (units of α)²/s;
     /// `> 0`). Larger tracks a faster-changing α at a higher noise gain.
-    /// Default 4: on the paper's plant it balances the band against the
-    /// chatter so that every target of the noise study holds with a margin
-    /// (README, "Measurement noise: robust mode"; 3 left the 12-bit ADC's
-    /// band at ADRC's, 5 raises the chatter at σ = 1e-3 above ADRC's).
-    #[cfg_attr(feature = "serde", serde(default = "default_alpha_drift"))]
-    pub alpha_drift: F,
+    /// `None` (the default): derived at the hand-over from what the
+    /// controller knows, q = 0.25·(β̂·a)²·ω_c, with a the excitation's level
+    /// ([`Excitation::level`]) and ω_c = |K₀|^{1/ρ} the closed loop's
+    /// bandwidth: α's changes over one closed-loop time constant are
+    /// measured against the input's authority β̂·a, so that q carries the
+    /// plant's units by construction.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub alpha_drift: Option<F>,
     /// Robust mode: the memory of the closed-loop estimator of β, in
     /// seconds (forgetting factor λ = 1 − T/forgetting_time; `> 2T`): data
-    /// older than this weigh less than 1/e, so β may drift on this scale.
-    /// Default 60 s.
-    #[cfg_attr(feature = "serde", serde(default = "default_forgetting_time"))]
-    pub forgetting_time: F,
+    /// older than this weigh less than 1/e. `None` (the default): 270
+    /// closed-loop time constants, 270/ω_c. While the drift test finds β
+    /// moving, the memory is 10/ω_c.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub forgetting_time: Option<F>,
     /// Robust mode: amplitude of the dither added to the closed-loop input,
     /// a PRBS of ±`dither_amplitude` (units of u; `≥ 0`, 0 = off) that keeps
-    /// the closed-loop data informative about β (the paper's excitation has
-    /// σ = 1). Default 1; scaled down as β̂ becomes known (see
-    /// `beta_accuracy`, `exploration_time`).
-    #[cfg_attr(feature = "serde", serde(default = "default_dither_amplitude"))]
-    pub dither_amplitude: F,
+    /// the closed-loop data informative about β. `None` (the default): the
+    /// excitation's level ([`Excitation::level`]), the input amplitude the
+    /// window was identified with. Scaled down as β̂ becomes known (see
+    /// `beta_accuracy`, `exploration_time`), in full again while β is seen
+    /// to move.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub dither_amplitude: Option<F>,
     /// Robust mode: the relative standard error of β̂ the closed-loop
     /// estimator aims at (`> 0`): the dither has its full amplitude until
     /// β̂ is known to this, then shrinks in proportion to the standard
@@ -182,9 +187,10 @@ pub struct Settings<F> {
     /// Robust mode: seconds of closed-loop operation with the full dither
     /// (`≥ 0`; counted up to 65,535 samples); afterwards the dither drops to
     /// a hundredth, so that the identification's excitation costs little in
-    /// steady state. Default 15 s.
-    #[cfg_attr(feature = "serde", serde(default = "default_exploration_time"))]
-    pub exploration_time: F,
+    /// steady state. `None` (the default): 70 closed-loop time constants,
+    /// 70/ω_c.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub exploration_time: Option<F>,
     /// Robust mode: samples per dither bit (its spectrum: ≥ 1; longer
     /// holds move the dither's power to lower frequencies). Default 5.
     #[cfg_attr(feature = "serde", serde(default = "default_dither_hold"))]
@@ -230,20 +236,8 @@ fn default_beta_min<F: Real>() -> F {
 fn default_max_error_bound<F: Real>() -> F {
     F::from_f64(0.05)
 }
-fn default_alpha_drift<F: Real>() -> F {
-    F::from_f64(4.0)
-}
-fn default_forgetting_time<F: Real>() -> F {
-    F::from_f64(60.0)
-}
-fn default_dither_amplitude<F: Real>() -> F {
-    F::from_f64(1.0)
-}
 fn default_beta_accuracy<F: Real>() -> F {
     F::from_f64(0.005)
-}
-fn default_exploration_time<F: Real>() -> F {
-    F::from_f64(15.0)
 }
 fn default_dither_hold() -> u16 {
     5
@@ -278,12 +272,12 @@ impl<F: Real> Settings<F> {
             beta_sign: None,
             beta_min: default_beta_min(),
             beta_max: None,
-            alpha_drift: default_alpha_drift(),
-            forgetting_time: default_forgetting_time(),
-            dither_amplitude: default_dither_amplitude(),
+            alpha_drift: None,
+            forgetting_time: None,
+            dither_amplitude: None,
             dither_hold: default_dither_hold(),
             beta_accuracy: default_beta_accuracy(),
-            exploration_time: default_exploration_time(),
+            exploration_time: None,
             y_resolution: F::zero(),
             max_error_bound: default_max_error_bound(),
             rank_tolerance: None,
@@ -322,12 +316,12 @@ impl<F: Real> Settings<F> {
             beta_sign: self.beta_sign,
             beta_min: c(self.beta_min),
             beta_max: self.beta_max.map(c),
-            alpha_drift: c(self.alpha_drift),
-            forgetting_time: c(self.forgetting_time),
-            dither_amplitude: c(self.dither_amplitude),
+            alpha_drift: self.alpha_drift.map(c),
+            forgetting_time: self.forgetting_time.map(c),
+            dither_amplitude: self.dither_amplitude.map(c),
             dither_hold: self.dither_hold,
             beta_accuracy: c(self.beta_accuracy),
-            exploration_time: c(self.exploration_time),
+            exploration_time: self.exploration_time.map(c),
             y_resolution: c(self.y_resolution),
             max_error_bound: c(self.max_error_bound),
             rank_tolerance: self.rank_tolerance.map(c),

@@ -85,11 +85,11 @@ extern "C" {
     F rank_tolerance;     /* certificate rank tolerance; <= 0: default */    \
     int32_t mode;         /* 0: the paper's method, 1: robust */              \
     F beta_max;           /* prior upper bound on |beta|; <= 0: none */      \
-    F alpha_drift;        /* robust: intensity of alpha's random walk */      \
-    F forgetting_time;    /* robust: memory of the closed-loop beta estimator, s */ \
+    F alpha_drift;        /* robust: intensity of alpha's random walk; NaN: derived */ \
+    F forgetting_time;    /* robust: memory of the beta estimator, s; NaN: derived */ \
     F beta_accuracy;      /* robust: relative SE of beta_hat the dither aims at */ \
-    F exploration_time;   /* robust: seconds of full dither after hand-over */ \
-    F dither_amplitude;   /* robust: PRBS dither amplitude; 0: off */         \
+    F exploration_time;   /* robust: seconds of full dither; NaN: derived */ \
+    F dither_amplitude;   /* robust: dither amplitude; 0: off; NaN: excitation level */ \
     uint32_t dither_hold; /* robust: samples per dither bit */
 
 typedef struct ddfl_config_f32 { DDFL_CONFIG_FIELDS(float) } ddfl_config_f32;
@@ -138,12 +138,12 @@ int32_t ddfl_f64_config_default(ddfl_config_f64 *cfg, double sample_period);
     int32_t NAME##_set_reference(NAME *c, const F *ref);   /* rho + 1 values */ \
     int32_t NAME##_restart_excitation(NAME *c);
 
-#define DDFL_F32_R1_SIZE 592
-#define DDFL_F32_R2_SIZE 800
-#define DDFL_F32_R3_SIZE 1064
-#define DDFL_F64_R1_SIZE 1112
-#define DDFL_F64_R2_SIZE 1528
-#define DDFL_F64_R3_SIZE 2056
+#define DDFL_F32_R1_SIZE 600
+#define DDFL_F32_R2_SIZE 808
+#define DDFL_F32_R3_SIZE 1072
+#define DDFL_F64_R1_SIZE 1128
+#define DDFL_F64_R2_SIZE 1544
+#define DDFL_F64_R3_SIZE 2072
 
 DDFL_VARIANT(ddfl_f32_r1, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R1_SIZE)
 DDFL_VARIANT(ddfl_f32_r2, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R2_SIZE)

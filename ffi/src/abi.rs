@@ -104,15 +104,19 @@ pub struct DdflConfig<F> {
     pub mode: i32,
     /// The prior's upper bound on |β| (≤ 0: none).
     pub beta_max: F,
-    /// Robust mode: intensity of α's random walk in the Kalman filter.
+    /// Robust mode: intensity of α's random walk in the Kalman filter
+    /// (NaN: derived, the default).
     pub alpha_drift: F,
-    /// Robust mode: memory of the closed-loop β estimator (s).
+    /// Robust mode: memory of the closed-loop β estimator (s; NaN:
+    /// derived, the default).
     pub forgetting_time: F,
     /// Robust mode: relative standard error of β̂ the dither aims at.
     pub beta_accuracy: F,
-    /// Robust mode: seconds of full dither after the hand-over.
+    /// Robust mode: seconds of full dither after the hand-over (NaN:
+    /// derived, the default).
     pub exploration_time: F,
-    /// Robust mode: dither amplitude (0: off).
+    /// Robust mode: dither amplitude (0: off; NaN: the excitation's level,
+    /// the default).
     pub dither_amplitude: F,
     /// Robust mode: samples per dither bit.
     pub dither_hold: u32,
@@ -238,11 +242,11 @@ pub fn from_settings<F: Real>(s: &Settings<F>) -> DdflConfig<F> {
             _ => 0,
         },
         beta_max: s.beta_max.unwrap_or(F::zero()),
-        alpha_drift: s.alpha_drift,
-        forgetting_time: s.forgetting_time,
+        alpha_drift: s.alpha_drift.unwrap_or(F::nan()),
+        forgetting_time: s.forgetting_time.unwrap_or(F::nan()),
         beta_accuracy: s.beta_accuracy,
-        exploration_time: s.exploration_time,
-        dither_amplitude: s.dither_amplitude,
+        exploration_time: s.exploration_time.unwrap_or(F::nan()),
+        dither_amplitude: s.dither_amplitude.unwrap_or(F::nan()),
         dither_hold: u32::from(s.dither_hold),
     }
 }
@@ -305,11 +309,13 @@ pub fn to_settings<F: Real, const RHO: usize>(c: &DdflConfig<F>) -> Result<Setti
     };
     s.beta_max = positive_or_none(c.beta_max);
     s.max_excitation_samples = c.max_excitation_samples;
-    s.alpha_drift = c.alpha_drift;
-    s.forgetting_time = c.forgetting_time;
+    // NaN: derived by the core (None).
+    let derived = |x: F| (!x.is_nan()).then_some(x);
+    s.alpha_drift = derived(c.alpha_drift);
+    s.forgetting_time = derived(c.forgetting_time);
     s.beta_accuracy = c.beta_accuracy;
-    s.exploration_time = c.exploration_time;
-    s.dither_amplitude = c.dither_amplitude;
+    s.exploration_time = derived(c.exploration_time);
+    s.dither_amplitude = derived(c.dither_amplitude);
     s.dither_hold = u16::try_from(c.dither_hold).map_err(|_| DDFL_E_FIELD)?;
     Ok(s)
 }
@@ -635,7 +641,7 @@ variant!(
     1,
     2,
     2,
-    DDFL_F32_R1_SIZE = 592,
+    DDFL_F32_R1_SIZE = 600,
     ddfl_f32_r1_size,
     ddfl_f32_r1_init,
     ddfl_f32_r1_step,
@@ -651,7 +657,7 @@ variant!(
     2,
     3,
     3,
-    DDFL_F32_R2_SIZE = 800,
+    DDFL_F32_R2_SIZE = 808,
     ddfl_f32_r2_size,
     ddfl_f32_r2_init,
     ddfl_f32_r2_step,
@@ -667,7 +673,7 @@ variant!(
     3,
     4,
     4,
-    DDFL_F32_R3_SIZE = 1064,
+    DDFL_F32_R3_SIZE = 1072,
     ddfl_f32_r3_size,
     ddfl_f32_r3_init,
     ddfl_f32_r3_step,
@@ -683,7 +689,7 @@ variant!(
     1,
     2,
     2,
-    DDFL_F64_R1_SIZE = 1112,
+    DDFL_F64_R1_SIZE = 1128,
     ddfl_f64_r1_size,
     ddfl_f64_r1_init,
     ddfl_f64_r1_step,
@@ -699,7 +705,7 @@ variant!(
     2,
     3,
     3,
-    DDFL_F64_R2_SIZE = 1528,
+    DDFL_F64_R2_SIZE = 1544,
     ddfl_f64_r2_size,
     ddfl_f64_r2_init,
     ddfl_f64_r2_step,
@@ -715,7 +721,7 @@ variant!(
     3,
     4,
     4,
-    DDFL_F64_R3_SIZE = 2056,
+    DDFL_F64_R3_SIZE = 2072,
     ddfl_f64_r3_size,
     ddfl_f64_r3_init,
     ddfl_f64_r3_step,
