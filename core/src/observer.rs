@@ -198,10 +198,9 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     pub(crate) residual_per_sigma2: F,
     /// Floor of σ² (y_resolution²/12).
     pub(crate) sigma2_floor: F,
-    /// The IV's forgetting factor λ, 1 − λ and 1/λ.
+    /// The IV's forgetting factor λ at the full dither, and 1 − λ.
     pub(crate) lambda: F,
     pub(crate) one_minus_lambda: F,
-    pub(crate) inv_lambda: F,
     /// sign·(1 − SLEW) and sign·(1 + SLEW): the law's β may move by SLEW
     /// relative per sample.
     pub(crate) slew_down: F,
@@ -310,7 +309,6 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             sigma2_floor: F::from_f64(y_res * y_res / 12.0),
             lambda: F::from_f64(lambda),
             one_minus_lambda: F::from_f64(1.0 - lambda),
-            inv_lambda: F::from_f64(1.0 / lambda),
             den_floor: F::epsilon() * F::from_f64(lambda),
             gain_tolerance: F::epsilon().root(),
             inv_t_rho2: F::from_f64(libm::pow(t, -2.0 * rho as f64)),
@@ -700,7 +698,13 @@ impl<F: Real, const N: usize> Observer<F, N> {
     #[inline(always)]
     fn iv_step(&mut self, om: &ObserverModel<F, N>, e: F) {
         let [psi, inst] = self.s[0];
-        let (lambda, inv_lambda) = (om.lambda, om.inv_lambda);
+        // Forgetting follows the information: the instrument's energy is
+        // the dither's, so the IV forgets 1 − λ scaled by the dither's
+        // relative power (directional forgetting for one parameter). With
+        // the dither at its tail the estimate holds instead of wandering.
+        let x = om.one_minus_lambda * self.dither_scale * self.dither_scale;
+        let lambda = F::one() - x;
+        let inv_lambda = F::one() / lambda;
         let e_sq = e * e;
         self.e2 = om.lambda * self.e2 + om.one_minus_lambda * e_sq;
         if self.seen <= om.exploration_samples {

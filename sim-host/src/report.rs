@@ -714,6 +714,11 @@ pub fn write_study(
         let _ = writeln!(md, "### {name}\n\n{}", crate::study::table(cells, &name));
         study_figure(stage, cells, &name)?;
     }
+    let _ = writeln!(
+        md,
+        "### Steady state over the last half\n\n{}",
+        crate::study::steady_state_table(cells)
+    );
     std::fs::write(stage.path("study.md"), md)?;
     Ok(())
 }
