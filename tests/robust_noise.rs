@@ -185,3 +185,34 @@ fn robust_mode_is_safe_on_400_seeds() {
         check_safe(&c);
     }
 }
+
+/// Outages (issue 21, item 6): every sample NaN for 0.3 s and for 1 s from
+/// t = 20 s, case 1, seeds 1–20 (`examples/robust_missed_samples.rs`'s
+/// third table), at σ = 0 and 1e-3: robust mode loses no run that paper
+/// mode keeps. (Paper mode keeps all 20 noise-free runs; at σ = 1e-3 it
+/// loses 11 of 20 before any outage.) Seen failing without the IV's pause
+/// after an outage: 2 of 20 noise-free runs lost after 1 s.
+#[test]
+fn an_outage_loses_no_run_that_paper_mode_keeps() {
+    use ddfl::sim::sampled_loop::Injection;
+    for sigma in [0.0, 1e-3] {
+        for duration in [0.3, 1.0] {
+            for seed in 1..=20 {
+                let run = |who| {
+                    let mut s = scenario(1, who, Sensor::Noise(sigma), seed);
+                    s.simulation.injections = vec![Injection::NanBurst {
+                        start: 20.0,
+                        duration,
+                    }];
+                    s.run_ddfl().expect("valid scenario").metrics.diverged
+                };
+                if !run(Contender::Paper) {
+                    assert!(
+                        !run(Contender::Robust),
+                        "σ {sigma:e}, {duration} s outage, seed {seed}: robust mode lost a run paper mode kept"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -46,8 +46,8 @@
 //! independent of the noise: the recursive IV estimate ζ̂ (forgetting
 //! factor λ = 1 − T/[`crate::Settings::forgetting_time`]) is consistent in
 //! closed loop as far as α's response to the dither is absorbed by the
-//! random walk (Söderström & Stoica; Forssell & Chou 1998). Measured on the
-//! paper's plant, noise-free: 0.2 % (case 2).
+//! random walk (Söderström & Stoica; Forssell & Chou 1998); its accuracy
+//! on the paper's plant: docs/robust-mode.md.
 //!
 //! **Gated, bumpless acceptance.** The filter predicts with ζ_f and the law
 //! divides by β_law. While β̂ fixes the declared sign by
@@ -75,12 +75,10 @@ pub(crate) const MAX_RICCATI_STEPS: u16 = 4096;
 /// and the largest relative change of the law's β per sample (bumpless).
 /// Slow enough that a short confidently wrong IV episode (during a large
 /// start transient α moves far faster than the random walk assumes, and the
-/// model error correlates with the instrument) moves neither much: measured
-/// on case 1 at σ = 1e-2 over seeds 1–1000
-/// (`examples/robust_safety_survey.rs`), 0.05 diverged in about 4 % of the
-/// runs (16 of 400), 0.025 and 0.01 in 1 of 1000, 0.1 and 0.2 in 23 % and
-/// 28 % (of 400). At 2.5 % per sample the law's β still comes down from a
-/// prior's 10× over-estimate in 92 samples (1.8 s at T = 0.02).
+/// model error correlates with the instrument) moves neither much, fast
+/// enough that the law's β comes down from a prior's 10× over-estimate in
+/// ln 10/ln 1.025 ≈ 92 samples. The safety survey behind the value:
+/// docs/decisions.md ("The acceptance slews 2.5 % per sample").
 pub(crate) const SLEW: f64 = 0.025;
 
 /// The dither's amplitude after the exploration time, relative to its
@@ -110,10 +108,14 @@ const NOISE_MEMORY: f64 = 100.0;
 
 /// The weight of the newest correction in the drift of α̂ that a missed
 /// sample extrapolates (an exponential mean over about 1/`DRIFT_WEIGHT` = 4
-/// samples of L_ρ·e). Measured on case 1 with 20 % missed
-/// (`examples/robust_missed_samples.rs`): 1 (the last correction alone)
-/// leaves the noisy bands 1.4× the nominal, 0.05 the noise-free one 2.3×.
+/// samples of L_ρ·e): long enough to average the noise out of the drift,
+/// short enough to follow α along the orbit (the weights tried:
+/// docs/decisions.md).
 const DRIFT_WEIGHT: f64 = 0.25;
+
+/// The prediction's variance, relative to its settled value, above which
+/// the IV pauses: about three missed samples in a row near σ = 0.
+const OUTAGE_VARIANCE: f64 = 100.0;
 
 /// The IV recursion's samples before its β̂ may be accepted.
 const MIN_IV_SAMPLES: u16 = 50;
@@ -155,6 +157,9 @@ pub(crate) struct Observer<F, const N: usize> {
     pub(crate) e2_fast: F,
     /// Closed-loop samples seen (saturating).
     pub(crate) seen: u16,
+    /// P⁻₀₀ when the gain last settled: after an outage the prediction's
+    /// variance exceeds [`OUTAGE_VARIANCE`] times it, and the IV pauses.
+    pub(crate) p00_settled: F,
     /// The standard error of β̂, tracked by one Newton step per sample.
     pub(crate) se: F,
     /// β in the law (signed), and its inverse.
@@ -465,6 +470,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             e2: z,
             e2_fast: z,
             seen: 0,
+            p00_settled: z,
             se: z,
             beta_law: z,
             inv_beta_law: z,
@@ -517,6 +523,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.s = [[z; 2]; N];
         self.zd = [z; N];
         self.seen = 0;
+        self.p00_settled = F::infinity();
         self.dither = z;
         self.dither_scale = F::one();
         self.gain = [z; N];
@@ -645,18 +652,17 @@ impl<F: Real, const N: usize> Observer<F, N> {
         } else {
             // A missed or rejected sample. The random walk predicts α̂
             // constant, but α moves along the orbit: α̂ is extrapolated by
-            // its drift (without, the noise-free band with 20 % missed was
-            // 2.7× the nominal, now 1.7×). The missing correction enters
+            // its drift (docs/decisions.md has the alternatives measured).
+            // The missing correction enters
             // the drift's mean as 0, so that an outage extrapolates by at
             // most drift/DRIFT_WEIGHT in all (a linear extrapolation
-            // doubled the peak after a 0.3 s outage).
+            // grows without bound over an outage).
             z_post[N - 1] = z_post[N - 1] + self.drift;
             self.drift = self.drift * F::from_f64(1.0 - DRIFT_WEIGHT);
             // The steady-state gain is the one for a one-step prediction,
-            // too large after a longer one (with a near-deadbeat gain at
-            // σ ≈ 0, 20 % of samples missed diverged in 7 of 20 runs). The
-            // covariance grows by this prediction step, and the recursion
-            // runs until the gain has settled again.
+            // too large after a longer one (near σ = 0 it is nearly
+            // dead-beat). The covariance grows by this prediction step, and
+            // the recursion runs until the gain has settled again.
             self.frozen = false;
             self.steps = 0;
         }
@@ -686,6 +692,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
                 .all(|(a, b)| (*a - *b).fabs() <= tol * b.fabs());
             if settled || self.steps >= MAX_RICCATI_STEPS {
                 self.frozen = true;
+                self.p00_settled = self.p[0][0];
             }
         }
         self.dither = d_next;
@@ -697,6 +704,12 @@ impl<F: Real, const N: usize> Observer<F, N> {
     /// s₀, instrument ζ = s_d,₀, pseudo-target e + ψ·ζ_f.
     #[inline(always)]
     fn iv_step(&mut self, om: &ObserverModel<F, N>, e: F) {
+        // After an outage the innovations carry the outage's model error,
+        // not β: the IV (and its noise estimate) pause until the filter has
+        // caught up.
+        if self.p[0][0] > F::from_f64(OUTAGE_VARIANCE) * self.p00_settled {
+            return;
+        }
         let [psi, inst] = self.s[0];
         // Forgetting follows the information: the instrument's energy is
         // the dither's, so the IV forgets 1 − λ scaled by the dither's

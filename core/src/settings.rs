@@ -42,8 +42,8 @@ pub enum Mode {
     /// rounding certificate alone; a refusal holds the safe action.
     #[default]
     Paper,
-    /// For real sensors (`core/src/observer.rs`, README "Measurement
-    /// noise"): the window must fix the sign of β statistically (|β̂| > 4
+    /// For real sensors (`core/src/observer.rs`, docs/robust-mode.md):
+    /// the window must fix the sign of β statistically (|β̂| > 4
     /// standard errors, estimated from the regression residual), agree with
     /// the declared sign and lie inside the prior `[beta_min, beta_max]`;
     /// a refused window does not hold an open loop but starts the closed
@@ -146,9 +146,8 @@ pub struct Settings<F> {
     /// `None`: no upper bound. Required by [`Mode::Robust`], whose
     /// conservative start it is: after a refused window the law divides by
     /// `beta_max` until β̂ is accepted. Keep it within 10× of the true
-    /// |β|: on the paper's plant at σ = 1e-2 (every window refused) that
-    /// start lost 0 of 60 runs up to 10·β and a third or more from 20·β
-    /// (README, "Measurement noise: robust mode").
+    /// |β|: a start on 1/β_max is a loop gain β/β_max times the design's
+    /// (docs/robust-mode.md measures where that start holds).
     #[cfg_attr(feature = "serde", serde(default))]
     pub beta_max: Option<F>,
     /// Robust mode: intensity q of the random walk that the Kalman filter
