@@ -8,35 +8,10 @@ Theorem), and a rounding difference of 1e-16 stays far below the 1e-9 the
 test allows on β̂, the band (max ‖ξ‖ over the last third), the ‖η‖ range
 over the last half, and every sample of y and u."""
 
-import math
-
 import numpy as np
 
 import ddfl
-
-T = 0.02
-SUBSTEPS = 20
-
-
-def rhs(z, u):
-    x1, x2, e1, e2 = z
-    return [
-        x2,
-        -math.sin(x1) + 2 * x2 + e1**2 + (2 + 0.3 * math.sin(x1)) * u,
-        e2,
-        -e1 + 0.5 * (1 - e1**2) * e2 + x1,
-    ]
-
-
-def rk4(z, u, duration):
-    h = duration / SUBSTEPS
-    for _ in range(SUBSTEPS):
-        k1 = rhs(z, u)
-        k2 = rhs([a + 0.5 * h * b for a, b in zip(z, k1)], u)
-        k3 = rhs([a + 0.5 * h * b for a, b in zip(z, k2)], u)
-        k4 = rhs([a + h * b for a, b in zip(z, k3)], u)
-        z = [a + h / 6.0 * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(z, k1, k2, k3, k4)]
-    return z
+from case1_plant import T, rk4
 
 
 def python_loop(seconds):
