@@ -86,44 +86,36 @@ fn relative_gap(a: &[f64], b: &[f64], scale: f64) -> f64 {
     gap / peak
 }
 
-#[test]
-fn robust_mode_is_the_same_in_any_units_of_u() {
+/// The runs with units scaled by `scales(c)` = (c_y, c_u) against the
+/// unscaled run: within 1e-9 for c = 0.1 and 10, bit-identical for 2⁻⁵.
+fn same_in_units(what: &str, scales: impl Fn(f64) -> (f64, f64)) {
     let (y0, u0) = run(1.0, 1.0);
     for c in [0.1, 10.0] {
-        let (y, u) = run(1.0, c);
-        let (gy, gu) = (relative_gap(&y, &y0, 1.0), relative_gap(&u, &u0, c));
-        eprintln!("u × {c}: y {gy:.2e}, u {gu:.2e}");
-        assert!(gy < 1e-9 && gu < 1e-9, "u × {c}: y {gy:e}, u {gu:e}");
+        let (cy, cu) = scales(c);
+        let (y, u) = run(cy, cu);
+        let (gy, gu) = (relative_gap(&y, &y0, cy), relative_gap(&u, &u0, cu));
+        eprintln!("{what} × {c}: y {gy:.2e}, u {gu:.2e}");
+        assert!(gy < 1e-9 && gu < 1e-9, "{what} × {c}: y {gy:e}, u {gu:e}");
     }
-    let c = 2f64.powi(-5);
-    let (y, u) = run(1.0, c);
-    assert_eq!(y, y0, "u × 2⁻⁵: y not bit-identical");
-    for (a, b) in u.iter().zip(&u0) {
-        assert_eq!(
-            (a / c).to_bits(),
-            b.to_bits(),
-            "u × 2⁻⁵: u not bit-identical"
-        );
+    let (cy, cu) = scales(2f64.powi(-5));
+    let (y, u) = run(cy, cu);
+    for (name, a, b, c) in [("y", &y, &y0, cy), ("u", &u, &u0, cu)] {
+        for (a, b) in a.iter().zip(b) {
+            assert_eq!(
+                (a / c).to_bits(),
+                b.to_bits(),
+                "{what} × 2⁻⁵: {name} not bit-identical"
+            );
+        }
     }
 }
 
 #[test]
+fn robust_mode_is_the_same_in_any_units_of_u() {
+    same_in_units("u", |c| (1.0, c));
+}
+
+#[test]
 fn robust_mode_is_the_same_in_any_units_of_y() {
-    let (y0, u0) = run(1.0, 1.0);
-    for c in [0.1, 10.0] {
-        let (y, u) = run(c, 1.0);
-        let (gy, gu) = (relative_gap(&y, &y0, c), relative_gap(&u, &u0, 1.0));
-        eprintln!("y × {c}: y {gy:.2e}, u {gu:.2e}");
-        assert!(gy < 1e-9 && gu < 1e-9, "y × {c}: y {gy:e}, u {gu:e}");
-    }
-    let c = 2f64.powi(-5);
-    let (y, u) = run(c, 1.0);
-    assert_eq!(u, u0, "y × 2⁻⁵: u not bit-identical");
-    for (a, b) in y.iter().zip(&y0) {
-        assert_eq!(
-            (a / c).to_bits(),
-            b.to_bits(),
-            "y × 2⁻⁵: y not bit-identical"
-        );
-    }
+    same_in_units("y", |c| (c, 1.0));
 }
