@@ -49,15 +49,26 @@ fn f32_root_is_correctly_rounded() {
 }
 
 /// All 2^32 patterns of the integer root, the one a Cortex-M build without
-/// `vsqrt` runs (about two minutes in release; CI runs it):
+/// `vsqrt` runs (about two minutes of one core in release, split over the
+/// available cores; CI runs it):
 /// `cargo test --release --test real_sqrt -- --ignored`. (`Real::root` on
 /// the host is the instruction `f32::sqrt` compiles to; the sampled test
 /// above checks it.)
 #[test]
 #[ignore]
 fn f32_root_is_correctly_rounded_exhaustive() {
-    for bits in 0..=u32::MAX {
-        let x = f32::from_bits(bits);
-        assert_root("integer", x, sqrt_f32_integer(x));
-    }
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
+    let patterns = 1u64 << 32;
+    let chunk = patterns.div_ceil(threads);
+    std::thread::scope(|s| {
+        for t in 0..threads {
+            s.spawn(move || {
+                let end = ((t + 1) * chunk).min(patterns);
+                for bits in t * chunk..end {
+                    let x = f32::from_bits(bits as u32);
+                    assert_root("integer", x, sqrt_f32_integer(x));
+                }
+            });
+        }
+    });
 }

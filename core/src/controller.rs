@@ -522,8 +522,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
                 beta: o.beta_law,
                 beta_variance: om.beta_max * om.beta_max,
                 residual_variance: o.r * o.unit * om.residual_per_sigma2,
-                // The unit in force (authority² per unit when derived).
-                authority2: o.unit / om.unit,
+                unit: o.unit,
             });
             o.init(om, &self.config.model, &self.state.window, start, (&q, c));
         }
@@ -683,10 +682,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
                 beta: beta_hat,
                 beta_variance: if var.is_finite() { var } else { wide },
                 residual_variance: res,
-                authority2: {
-                    let a = beta_hat * self.config.excitation.level();
-                    a * a
-                },
+                unit: om.unit_for(beta_hat * self.config.excitation.level()),
             };
         }
         // The filter's input gain is clamped into the lower half of the prior
@@ -716,10 +712,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
                 wide
             },
             residual_variance: res,
-            authority2: {
-                let a = om.beta_center * self.config.excitation.level();
-                a * a
-            },
+            unit: om.unit_for(om.beta_center * self.config.excitation.level()),
         }
     }
 

@@ -195,10 +195,10 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     /// K̃_j = K_j·T^{ρ−j}: the gains on z (for the dither's response).
     pub(crate) k_z: [F; N],
     /// The covariance unit q·T^{2ρ+1}: given (`alpha_drift`), or per unit
-    /// (β̂·a)² (derived; [`Observer::init`] multiplies it in), with the
-    /// flag saying which.
-    pub(crate) unit: F,
-    pub(crate) unit_per_authority: bool,
+    /// (β̂·a)² (derived; [`ObserverModel::unit_for`] multiplies it in),
+    /// with the flag saying which.
+    unit: F,
+    unit_per_authority: bool,
     /// C(2ρ+2, ρ+1): the certificate's residual variance per σ².
     pub(crate) residual_per_sigma2: F,
     /// Floor of σ² (y_resolution²/12).
@@ -329,6 +329,17 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
         }
     }
 
+    /// The covariance unit q·T^{2ρ+1} for the input's authority |β|·a
+    /// (`authority`): with the derived α drift, q is measured against it.
+    #[inline(always)]
+    pub(crate) fn unit_for(&self, authority: F) -> F {
+        if self.unit_per_authority {
+            self.unit * (authority * authority)
+        } else {
+            self.unit
+        }
+    }
+
     /// T^ρ (ζ = T^ρ·β): the last entry of D.
     #[inline(always)]
     pub(crate) fn t_rho(&self) -> F {
@@ -434,16 +445,17 @@ fn sensitivity_step<F: Real, const N: usize>(
 }
 
 /// Where the filter starts: β̂ and its variance (from the window's
-/// certificate), and the window's residual variance.
+/// certificate), the window's residual variance, and the covariance unit.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Start<F> {
     pub(crate) beta: F,
     pub(crate) beta_variance: F,
     pub(crate) residual_variance: F,
-    /// The square of the input's authority, (β·a)² (a the excitation's
-    /// level), that a derived α drift is measured against: β the window's
-    /// β̂, or the prior's logarithmic centre after a refused window.
-    pub(crate) authority2: F,
+    /// The covariance unit q·T^{2ρ+1} ([`ObserverModel::unit_for`] the
+    /// input's authority |β|·a, a the excitation's level: β the window's
+    /// β̂, or the prior's logarithmic centre after a refused window; after
+    /// an anomaly, the unit in force).
+    pub(crate) unit: F,
 }
 
 impl<F: Real, const N: usize> Observer<F, N> {
@@ -506,11 +518,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         } else {
             om.sigma2_floor
         };
-        let unit = if om.unit_per_authority {
-            om.unit * start.authority2
-        } else {
-            om.unit
-        };
+        let unit = start.unit;
         let r = sigma2 / unit;
         let r = if r.is_finite() { r } else { F::one() };
         let z = F::zero();
