@@ -164,8 +164,9 @@ pub struct Settings<F> {
     /// Robust mode: the memory of the closed-loop estimator of β, in
     /// seconds (forgetting factor λ = 1 − T/forgetting_time; `> 2T`): data
     /// older than this weigh less than 1/e. `None` (the default): 270
-    /// closed-loop time constants, 270/ω_c. While the drift test finds β
-    /// moving, the memory is 10/ω_c.
+    /// closed-loop time constants, 270/ω_c. The forgetting is scaled by the
+    /// dither's relative power (directional forgetting): with the dither at
+    /// its tail the estimate holds rather than wanders.
     #[cfg_attr(feature = "serde", serde(default))]
     pub forgetting_time: Option<F>,
     /// Robust mode: amplitude of the dither added to the closed-loop input,
@@ -173,8 +174,7 @@ pub struct Settings<F> {
     /// the closed-loop data informative about β. `None` (the default): the
     /// excitation's level ([`Excitation::level`]), the input amplitude the
     /// window was identified with. Scaled down as β̂ becomes known (see
-    /// `beta_accuracy`, `exploration_time`), in full again while β is seen
-    /// to move.
+    /// `beta_accuracy`, `exploration_time`).
     #[cfg_attr(feature = "serde", serde(default))]
     pub dither_amplitude: Option<F>,
     /// Robust mode: the relative standard error of β̂ the closed-loop

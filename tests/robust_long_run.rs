@@ -1,0 +1,53 @@
+//! Robust mode over an hour: the paper's plant (case 1, the noise study's
+//! configuration) at σ = 1e-3, one hour simulated, seeds 1–5, f64 and f32
+//! (about 3 s in release). Over the last half the law's β must not wander:
+//! the β the law divides by stays within a band of the plant's β set by
+//! the estimator's own accuracy, and β̂ ends where the constant-β target
+//! puts it.
+//!
+//! Bounds, and why. The law divides by the upper confidence bound
+//! β_law = β̂ + 2·SE, so |β_law − β|/|β| carries 2·SE/|β| by design on top
+//! of β̂'s error; SE holds at its value at the end of the exploration time
+//! (the tail's 1 % dither brings little information, and the forgetting is
+//! scaled down with it), and that 2·SE is most of the 4–9 % measured here.
+//! The target for this metric, a 98th percentile ≤ 5 %, is missed
+//! by a little (median over the seeds 5.3 %: docs/robust-mode.md, "Hours");
+//! the test holds each seed's 98th percentile to 10 %, twice the target:
+//! the design meets it on every seed (4.3–8.9 %), and the estimator as it
+//! was before its forgetting followed the information (1 − λ not scaled by
+//! the dither's power) fails it on every seed (61–93 %; β̂ wandered by
+//! up to 18 %). β̂ at the end is held to the constant-β target of 3 % at
+//! σ = 1e-3 (0.5–2.4 % measured).
+use ddfl::sim::noise_study::case;
+use ddfl::sim::study::{Contender, Plan, Sensor};
+
+const HOUR: f64 = 3600.0;
+const SEEDS: u64 = 5;
+
+#[test]
+fn over_an_hour_the_laws_beta_does_not_wander() {
+    let plan = Plan {
+        only: vec![Contender::Robust, Contender::RobustF32],
+        duration: Some(HOUR),
+        ..Plan::new(vec![case(1)], vec![Sensor::Noise(1e-3)], SEEDS)
+    };
+    let rows = plan.run(&|| {}).expect("the study's scenario is valid");
+    assert_eq!(rows.len(), 2 * SEEDS as usize);
+    let mut failed = Vec::new();
+    for r in &rows {
+        let m = &r.metrics;
+        eprintln!(
+            "{} seed {}: diverged {}, β tracking median {:.2} %, p98 {:.2} %, β̂ error {:.2} %",
+            r.contender.label(),
+            r.seed,
+            m.diverged,
+            100.0 * m.beta_tracking_error,
+            100.0 * m.beta_tracking_p98,
+            100.0 * m.beta_rel_error(),
+        );
+        if m.diverged || !(m.beta_tracking_p98 <= 0.10) || !(m.beta_rel_error() <= 0.03) {
+            failed.push(format!("{} seed {}", r.contender.label(), r.seed));
+        }
+    }
+    assert!(failed.is_empty(), "wandered or diverged: {failed:?}");
+}
