@@ -61,15 +61,23 @@ fn last<F: Real, const RHO: usize>(out: ddfl_core::Output<F, RHO>) -> Last {
     l
 }
 
+impl<F: Real, const RHO: usize, const N: usize, const M: usize> Typed<F, RHO, N, M> {
+    /// One sample: `step` with y, `step_missed` for `None`.
+    #[inline(always)]
+    fn sample(&mut self, y: Option<f64>) -> ddfl_core::Output<F, RHO> {
+        match y {
+            Some(y) => self.0.step(F::from_f64(y)),
+            None => self.0.step_missed(),
+        }
+    }
+}
+
 impl<F: Real, const RHO: usize, const N: usize, const M: usize> Shaped for Typed<F, RHO, N, M>
 where
     Core<F, RHO, N, M>: Send + Sync,
 {
     fn step(&mut self, y: Option<f64>) -> Last {
-        match y {
-            Some(y) => last(self.0.step(F::from_f64(y))),
-            None => last(self.0.step_missed()),
-        }
+        last(self.sample(y))
     }
     fn output(&mut self, y: f64) -> f64 {
         Real::to_f64(self.0.output(F::from_f64(y)))
@@ -107,11 +115,7 @@ where
             beta.reserve(y.len());
         }
         for &v in y {
-            let out = if v.is_nan() {
-                self.0.step_missed()
-            } else {
-                self.0.step(F::from_f64(v))
-            };
+            let out = self.sample((!v.is_nan()).then_some(v));
             u.push(Real::to_f64(out.u));
             if full {
                 phase.push(phase_code(out.phase));
