@@ -725,7 +725,6 @@ impl<F: Real, const N: usize> Observer<F, N> {
         // the dither at its tail the estimate holds instead of wandering.
         let x = om.one_minus_lambda * self.dither_scale * self.dither_scale;
         let lambda = F::one() - x;
-        let inv_lambda = F::one() / lambda;
         let e_sq = e * e;
         self.e2 = om.lambda * self.e2 + om.one_minus_lambda * e_sq;
         if self.seen <= om.exploration_samples {
@@ -745,7 +744,9 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let inv = F::one() / den;
         let target = e + psi * self.zeta_f;
         self.zeta = self.zeta + pz * (target - psi * self.zeta) * inv;
-        self.piv = (self.piv - pz * psi * self.piv * inv) * inv_lambda;
+        // (P − P·ζ·ψ·P/den)/λ = P·(den − ψ·P·ζ)/(den·λ) = P/den: the
+        // scalar recursion's update, without a second division.
+        self.piv = self.piv * inv;
     }
 
     /// The gate: ζ_f towards ζ̂ while β̂ fixes the declared sign by
