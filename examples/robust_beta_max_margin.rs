@@ -8,8 +8,12 @@
 //! start (ρ = 4) is held better by a larger β_max (docs/robust-mode.md,
 //! "The family"; docs/decisions.md, "A safe start after a refused window").
 //!
+//! With `--point`, the prior is a point c·|β| (c from 0.5 to 3): the loop
+//! runs on an error in β that it cannot learn away, which separates the
+//! loop's tolerance from the start's and the estimator's.
+//!
 //! `cargo run --release --example robust_beta_max_margin -- FILE [--sigma S]
-//! [--seeds N]` (σ in units of the file's `[study] y_scale`, 1e-2 by
+//! [--seeds N] [--point]` (σ in units of the file's `[study] y_scale`, 1e-2 by
 //! default; seeds 1..=N, 20 by default).
 use clap::Parser;
 use ddfl::sim::study::{cells, Contender, Plan, Sensor, StudyScenario};
@@ -25,6 +29,12 @@ struct Args {
     /// Seeds 1..=N.
     #[arg(long, default_value_t = 20)]
     seeds: u64,
+    /// Point priors instead: β_min = c·|β|, β_max = 1.0001·c·|β| for
+    /// c ∈ {0.5, 0.7, 1, 1.5, 2, 3}, so that the filter and the law run on
+    /// c·β throughout (the IV's β̂ is clamped into the prior): the loop's
+    /// tolerance of an error in β, without the start or the estimator.
+    #[arg(long)]
+    point: bool,
 }
 
 fn main() -> Result<(), String> {
@@ -34,16 +44,23 @@ fn main() -> Result<(), String> {
     let base = StudyScenario::from_toml(&text)?;
     let beta = base.b0.abs();
     // (β_min/|β|, β_max/|β|)
-    let priors = [
-        (0.1, 1.1),
-        (0.1, 1.5),
-        (0.1, 2.0),
-        (0.1, 3.0),
-        (0.01, 3.0),
-        (0.1, 4.0),
-        (0.1, 5.0),
-        (0.1, 10.0),
-    ];
+    let priors: Vec<(f64, f64)> = if args.point {
+        [0.5, 0.7, 1.0, 1.5, 2.0, 3.0]
+            .iter()
+            .map(|&c| (c, 1.0001 * c))
+            .collect()
+    } else {
+        vec![
+            (0.1, 1.1),
+            (0.1, 1.5),
+            (0.1, 2.0),
+            (0.1, 3.0),
+            (0.01, 3.0),
+            (0.1, 4.0),
+            (0.1, 5.0),
+            (0.1, 10.0),
+        ]
+    };
     let scenarios: Vec<StudyScenario> = priors
         .iter()
         .map(|&(lo, hi)| {

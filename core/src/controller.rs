@@ -521,7 +521,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             let start = first.unwrap_or(crate::observer::Start {
                 beta: o.beta_law,
                 beta_variance: om.beta_max * om.beta_max,
-                residual_variance: o.r * o.unit * om.residual_per_sigma2,
+                residual_variance: o.r * o.unit * om.residual_per_sigma2(),
                 unit: o.unit,
             });
             o.init(om, &self.config.model, &self.state.window, start, (&q, c));
@@ -806,8 +806,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     }
 
     /// Robust mode: the measurement-noise level σ̂ (units of y) the filter
-    /// was set from — the identification window's residual, floored by
-    /// `y_resolution`/√12.
+    /// was set from — the identification window's residual (re-measured
+    /// from the innovations at the end of the exploration time), floored by
+    /// `y_resolution`/√12 and, with the derived α drift, capped where the
+    /// filter would be slower than 2·ω_c.
     pub fn noise_level(&self) -> Option<F> {
         match &self.state.stage {
             Stage::Observing(o) => Some((o.r * o.unit).root()),
@@ -837,6 +839,18 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         match &self.state.stage {
             Stage::Running(r) => Some(r.beta_hat),
             Stage::Observing(o) => Some(o.beta_law),
+            _ => None,
+        }
+    }
+
+    /// Robust mode: the β the filter predicts with, β_f = ζ_f/T^ρ (signed):
+    /// it moves towards an accepted β̂ by a fixed fraction per sample; after
+    /// a refused window it starts from the window's β̂ clamped into the
+    /// lower half of the prior (in log scale). `None` in paper mode and
+    /// before the closed loop.
+    pub fn beta_filter(&self) -> Option<F> {
+        match &self.state.stage {
+            Stage::Observing(o) => Some(o.zeta_f * self.config.observer.inv_t_rho()),
             _ => None,
         }
     }

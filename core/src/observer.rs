@@ -10,9 +10,11 @@
 //!
 //! **Units.** No default carries the units of a plant: q is derived at the
 //! start from the input's authority, q = [`ALPHA_DRIFT_PER_AUTHORITY`]·
-//! (β̂·a)²·ω_c (a the excitation's level, ω_c = |K₀|^{1/ρ}); the dither's
-//! amplitude is a; the exploration time and the IV's memory are counts of
-//! closed-loop time constants 1/ω_c. Scaling u by c (β, its prior ÷ c; the
+//! (β̂·a)²·ω_c (a the excitation's level, ω_c = |K₀|^{1/ρ}), and raised
+//! where the measured noise would put the filter below 2·ω_c
+//! ([`FILTER_BANDWIDTH_MIN`]: a cap on the noise ratio r, a function of
+//! ω_c·T alone); the dither's amplitude is a; the exploration time and the
+//! IV's memory are counts of closed-loop time constants 1/ω_c. Scaling u by c (β, its prior ÷ c; the
 //! excitation and the u limits × c) or y by c (ξ, α, β, σ, the prior, the
 //! y bounds × c) scales the trajectory and nothing else
 //! (`tests/robust_units.rs`: bit-identical for c = 2⁻⁵).
@@ -101,6 +103,18 @@ const FORGETTING_TIME_CONSTANTS: f64 = 270.0;
 /// random walk moves it by half the input's authority β̂·a per
 /// closed-loop time constant.
 const ALPHA_DRIFT_PER_AUTHORITY: f64 = 0.25;
+
+/// The derived α drift's floor, as the filter's bandwidth in closed-loop
+/// bandwidths ω_c. The steady-state filter on the chain (q, σ², period T,
+/// ω·T ≪ 1) has its poles on a Butterworth circle of radius
+/// ω_f = (q/(σ²·T))^{1/(2ρ+2)}; r = σ²/(q·T^{2ρ+1}) = (ω_f·T)^{−(2ρ+2)}, so
+/// ω_f ≥ 2·ω_c caps r at (2·ω_c·T)^{−(2ρ+2)}. Below it the loop's own α
+/// (a function of ξ) is fed back through a filter slower than the loop:
+/// with the q of a small prior centre the paper's plant lost 14 of 20 runs
+/// at σ = 1e-2 ([0.002, 2.5]), none with the floor (docs/decisions.md,
+/// "The derived α drift's floor"). ADRC's rule of thumb puts ω_o at
+/// 3–10·ω_c; 2 leaves the family's noisy cells above it unchanged.
+const FILTER_BANDWIDTH_MIN: f64 = 2.0;
 
 /// The memory (samples) of the innovation variance that re-measures σ² at
 /// the end of the exploration time.
@@ -199,10 +213,12 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     /// with the flag saying which.
     unit: F,
     unit_per_authority: bool,
-    /// C(2ρ+2, ρ+1): the certificate's residual variance per σ².
-    pub(crate) residual_per_sigma2: F,
     /// Floor of σ² (y_resolution²/12).
     pub(crate) sigma2_floor: F,
+    /// The largest noise ratio r with the derived α drift: the filter no
+    /// slower than [`FILTER_BANDWIDTH_MIN`]·ω_c (+∞ with `alpha_drift`
+    /// given: the setting is used as given).
+    pub(crate) r_max: F,
     /// The IV's forgetting factor λ at the full dither, and 1 − λ.
     pub(crate) lambda: F,
     pub(crate) one_minus_lambda: F,
@@ -274,10 +290,6 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
                 k_z[i] = F::from_f64(k * libm::pow(t, (rho - i) as f64));
             }
         }
-        let mut binom = 1.0;
-        for j in 0..N {
-            binom = binom * (2 * N - j) as f64 / (j + 1) as f64;
-        }
         // ω_c = |K₀|^{1/ρ} (rad/s), the closed loop's bandwidth: the unit
         // of the derived time scales.
         let k0 = st
@@ -310,8 +322,15 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             k_z,
             unit: F::from_f64(unit),
             unit_per_authority,
-            residual_per_sigma2: F::from_f64(libm::round(binom)),
             sigma2_floor: F::from_f64(y_res * y_res / 12.0),
+            r_max: if unit_per_authority {
+                F::from_f64(libm::pow(
+                    FILTER_BANDWIDTH_MIN * omega_c * t,
+                    -((2 * rho + 2) as f64),
+                ))
+            } else {
+                F::infinity()
+            },
             lambda: F::from_f64(lambda),
             one_minus_lambda: F::from_f64(1.0 - lambda),
             den_floor: F::epsilon() * F::from_f64(lambda),
@@ -327,6 +346,23 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             beta_center: F::from_f64(libm::sqrt(st.beta_min.to_f64() * beta_max.to_f64())),
             sign,
         }
+    }
+
+    /// C(2ρ+2, ρ+1) = C(2N, N): the certificate's residual variance per σ²
+    /// (the variance of the (ρ+1)-th difference of white noise). A constant
+    /// of the shape, not stored.
+    #[inline(always)]
+    pub(crate) fn residual_per_sigma2(&self) -> F {
+        const fn central_binomial(n: usize) -> u32 {
+            let mut c: u64 = 1;
+            let mut j = 0;
+            while j < n {
+                c = c * (2 * n - j) as u64 / (j + 1) as u64;
+                j += 1;
+            }
+            c as u32
+        }
+        F::from_u32(const { central_binomial(N) })
     }
 
     /// The covariance unit q·T^{2ρ+1} for the input's authority |β|·a
@@ -512,7 +548,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         start: Start<F>,
         law: (&[F; N], F),
     ) {
-        let sigma2 = start.residual_variance / om.residual_per_sigma2;
+        let sigma2 = start.residual_variance / om.residual_per_sigma2();
         let sigma2 = if sigma2 > om.sigma2_floor {
             sigma2
         } else {
@@ -521,6 +557,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let unit = start.unit;
         let r = sigma2 / unit;
         let r = if r.is_finite() { r } else { F::one() };
+        let r = if r < om.r_max { r } else { om.r_max };
         let z = F::zero();
         // Every field is (re)set below; no second observer on the stack.
         self.r = r;
@@ -683,7 +720,8 @@ impl<F: Real, const N: usize> Observer<F, N> {
             let r = self.e2_fast / self.unit - self.p[0][0];
             let floor = om.sigma2_floor / self.unit;
             if r.is_finite() {
-                self.r = if r > floor { r } else { floor };
+                let r = if r > floor { r } else { floor };
+                self.r = if r < om.r_max { r } else { om.r_max };
                 self.frozen = false;
                 self.steps = 0;
             }

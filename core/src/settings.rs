@@ -158,7 +158,9 @@ pub struct Settings<F> {
     /// ([`Excitation::level`]) and ω_c = |K₀|^{1/ρ} the closed loop's
     /// bandwidth: α's changes over one closed-loop time constant are
     /// measured against the input's authority β̂·a, so that q carries the
-    /// plant's units by construction.
+    /// plant's units by construction; raised where needed (with the noise
+    /// level measured) so that the filter's bandwidth is at least 2·ω_c.
+    /// A given value is used as given.
     #[cfg_attr(feature = "serde", serde(default))]
     pub alpha_drift: Option<F>,
     /// Robust mode: the memory of the closed-loop estimator of β, in

@@ -70,6 +70,11 @@ pub struct StepReport {
     pub refusal: Option<Refusal>,
     /// Robust mode: the loop runs on the conservative prior after a refusal.
     pub beta_from_prior: bool,
+    /// Robust mode: the β the filter predicts with.
+    pub beta_filter: Option<f64>,
+    /// The identification window's β̂ and its statistical standard error
+    /// (the certificate's), once the window has completed.
+    pub window_beta: Option<(f64, f64)>,
 }
 
 /// A sampled-data controller: one call per sample, given y(kT) (or `None`
@@ -328,6 +333,11 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Ddfl<F, RHO, N, 
             beta_error_bound: self.ctl.certificate().map(|c| c.error_bound.to_f64()),
             refusal: self.refusal(),
             beta_from_prior: self.ctl.diagnostics().beta_from_prior,
+            beta_filter: self.ctl.beta_filter().map(Real::to_f64),
+            window_beta: self
+                .ctl
+                .certificate()
+                .map(|c| (c.beta_hat.to_f64(), c.beta_std_error().to_f64())),
         }
     }
 
