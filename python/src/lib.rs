@@ -36,6 +36,7 @@ trait Shaped: Send + Sync {
     fn phase(&self) -> Phase;
     fn beta_hat(&self) -> Option<f64>;
     fn beta_law(&self) -> Option<f64>;
+    fn beta_filter(&self) -> Option<f64>;
     fn diagnostics(&self) -> ddfl_core::Diagnostics;
     fn rho(&self) -> usize;
     /// One step per y (NaN: missed) into `u`, and per step the phase code
@@ -99,6 +100,9 @@ where
     }
     fn beta_law(&self) -> Option<f64> {
         self.0.beta_law().map(Real::to_f64)
+    }
+    fn beta_filter(&self) -> Option<f64> {
+        self.0.beta_filter().map(Real::to_f64)
     }
     fn diagnostics(&self) -> ddfl_core::Diagnostics {
         self.0.diagnostics()
@@ -339,6 +343,12 @@ impl Controller {
     #[getter]
     fn beta_law(&self) -> Option<f64> {
         self.inner.beta_law()
+    }
+
+    /// Robust mode: the β the filter predicts with, else None.
+    #[getter]
+    fn beta_filter(&self) -> Option<f64> {
+        self.inner.beta_filter()
     }
 
     /// The last sample's ξ̂ (ρ values), or None.

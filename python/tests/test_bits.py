@@ -88,3 +88,20 @@ def test_run_is_step_by_step(repo):
         assert np.array_equal(u.view(np.uint64), np.array(ref).view(np.uint64))
         assert phase.dtype == np.uint8 and beta.dtype == np.float64
         assert a.beta_hat == b.beta_hat
+
+
+def test_beta_filter_is_robust_modes_and_in_the_prior(repo):
+    ys = np.fromfile(repo / "harness/data/case1_y.f32", dtype="<f4").astype(np.float64)
+    settings = dict(T=0.02, gains=[-6.0, -5.0], y_min=-10.0, y_max=10.0)
+    paper = ddfl.Controller(rho=2, m=3, l=8, **settings)
+    robust = ddfl.Controller(
+        rho=2, m=3, mode="robust", beta_sign=1, beta_min=0.2, beta_max=20.0, **settings
+    )
+    for y in ys[:600]:
+        paper.step(float(y))
+        robust.step(float(y))
+    assert paper.beta_filter is None
+    assert robust.phase == "running"
+    # The filter's β starts in the prior's lower half and moves towards the
+    # accepted β̂ inside the prior, with the declared sign.
+    assert 0.2 <= robust.beta_filter <= 20.0

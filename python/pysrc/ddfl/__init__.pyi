@@ -56,6 +56,9 @@ class Controller:
     @property
     def beta_law(self) -> Optional[float]: ...
     @property
+    def beta_filter(self) -> Optional[float]:
+        """Robust mode: the β its filter predicts with (None in paper mode)."""
+    @property
     def xi_hat(self) -> Optional[List[float]]: ...
     @property
     def alpha_hat(self) -> Optional[float]: ...
