@@ -39,9 +39,7 @@ struct Args {
 
 fn main() -> Result<(), String> {
     let args = Args::parse();
-    let text =
-        std::fs::read_to_string(&args.file).map_err(|e| format!("{}: {e}", args.file.display()))?;
-    let base = StudyScenario::from_toml(&text)?;
+    let base = StudyScenario::from_file(&args.file)?;
     let beta = base.b0.abs();
     // (β_min/|β|, β_max/|β|)
     let priors: Vec<(f64, f64)> = if args.point {

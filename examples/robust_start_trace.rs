@@ -39,9 +39,7 @@ struct Args {
 
 fn main() -> Result<(), String> {
     let args = Args::parse();
-    let text =
-        std::fs::read_to_string(&args.file).map_err(|e| format!("{}: {e}", args.file.display()))?;
-    let st = StudyScenario::from_toml(&text)?;
+    let st = StudyScenario::from_file(&args.file)?;
     let beta = st.b0;
     let rel = |b: Option<f64>| b.map_or(f64::NAN, |b| b / beta);
     println!("{}, σ = {:e} (× y scale):\n", st.scenario.name, args.sigma);
@@ -49,10 +47,14 @@ fn main() -> Result<(), String> {
     println!("|---|---|---|---|---|---|---|");
     let sensor = Sensor::Noise(args.sigma);
     for seed in 1..=args.seeds {
-        let s = st.run_scenario(Contender::Robust, sensor, seed, Some(args.duration));
-        let mut ctl = s.controller.build()?;
         let mut rec: Vec<Record> = Vec::new();
-        s.run_streaming(ctl.as_mut(), &mut rec)?;
+        st.run_recording(
+            Contender::Robust,
+            sensor,
+            seed,
+            Some(args.duration),
+            &mut rec,
+        )?;
         let Some(h) = rec.iter().position(|r| r.rep.handover) else {
             println!("| {seed} | not completed | | | | | |");
             continue;

@@ -195,9 +195,7 @@ fn read_controller(path: &Path) -> Result<DdflSpec> {
 }
 
 fn load_study_scenario(path: &Path) -> Result<StudyScenario> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    StudyScenario::from_toml(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
+    StudyScenario::from_file(path).map_err(|e| anyhow!(e))
 }
 
 /// `--adc BITS:LO:HI`.

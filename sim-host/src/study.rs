@@ -122,6 +122,14 @@ pub struct StudyScenario {
 }
 
 impl StudyScenario {
+    /// [`Self::from_toml`] on a file's text; errors name the file
+    /// (`reading PATH: …`, `PATH: …`).
+    pub fn from_file(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("reading {}: {e}", path.display()))?;
+        Self::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
     /// Parses and validates a scenario file's text for the study: the same
     /// checks and messages as `ddfl scenario`, then what the study needs
     /// (robust mode's `beta_sign` and `beta_max`, a β for ADRC's b0).
@@ -230,6 +238,19 @@ impl StudyScenario {
         seed: u64,
         duration: Option<f64>,
     ) -> Result<Metrics, String> {
+        self.run_recording(who, sensor, seed, duration, &mut ())
+    }
+
+    /// [`Self::run`], handing each sample to `sink` as it is produced (a
+    /// `Vec<Record>` keeps the trace).
+    pub fn run_recording(
+        &self,
+        who: Contender,
+        sensor: Sensor,
+        seed: u64,
+        duration: Option<f64>,
+        sink: &mut dyn crate::sampled_loop::RecordSink,
+    ) -> Result<Metrics, String> {
         let s = self.run_scenario(who, sensor, seed, duration);
         let mut ctl: Box<dyn crate::controllers::SampledController> = match who {
             Contender::AdrcB0 { omega_o } => Box::new(Adrc::with_b0(
@@ -240,7 +261,7 @@ impl StudyScenario {
             )),
             _ => s.controller.build()?,
         };
-        s.run_streaming(ctl.as_mut(), &mut ()).map(|(_, m)| m)
+        s.run_streaming(ctl.as_mut(), sink).map(|(_, m)| m)
     }
 }
 
