@@ -14,9 +14,10 @@
 //! where the measured noise would put the filter below 2·ω_c
 //! ([`FILTER_BANDWIDTH_MIN`]: a cap on the noise ratio r, a function of
 //! ω_c·T alone); the dither's amplitude is a; the exploration time and the
-//! IV's memory are counts of closed-loop time constants 1/ω_c. Scaling u by c (β, its prior ÷ c; the
-//! excitation and the u limits × c) or y by c (ξ, α, β, σ, the prior, the
-//! y bounds × c) scales the trajectory and nothing else
+//! IV's memory are counts of closed-loop time constants 1/ω_c. Scaling u
+//! by c (β, its prior ÷ c; the excitation and the u limits × c) or y by c
+//! (ξ, α, β, σ, the prior, the y bounds × c) scales the trajectory and
+//! nothing else
 //! (`tests/robust_units.rs`: bit-identical for c = 2⁻⁵).
 //!
 //! **Scaling.** Everything runs on z = D·x, D = diag(1, T, …, T^ρ), time in
@@ -109,11 +110,11 @@ const ALPHA_DRIFT_PER_AUTHORITY: f64 = 0.25;
 /// ω·T ≪ 1) has its poles on a Butterworth circle of radius
 /// ω_f = (q/(σ²·T))^{1/(2ρ+2)}; r = σ²/(q·T^{2ρ+1}) = (ω_f·T)^{−(2ρ+2)}, so
 /// ω_f ≥ 2·ω_c caps r at (2·ω_c·T)^{−(2ρ+2)}. Below it the loop's own α
-/// (a function of ξ) is fed back through a filter slower than the loop:
-/// with the q of a small prior centre the paper's plant lost 14 of 20 runs
-/// at σ = 1e-2 ([0.002, 2.5]), none with the floor (docs/decisions.md,
-/// "The derived α drift's floor"). ADRC's rule of thumb puts ω_o at
-/// 3–10·ω_c; 2 leaves the family's noisy cells above it unchanged.
+/// (a function of ξ) is fed back through a filter slower than the loop,
+/// which a prior centred far below β (a small derived q) and a high noise
+/// bring about. ADRC's rule of thumb puts ω_o at 3–10·ω_c; 2 is the
+/// lowest that serves, leaving the filters already above it alone (the
+/// measurements: docs/decisions.md, "The derived α drift's floor").
 const FILTER_BANDWIDTH_MIN: f64 = 2.0;
 
 /// The memory (samples) of the innovation variance that re-measures σ² at
@@ -218,7 +219,7 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     /// The largest noise ratio r with the derived α drift: the filter no
     /// slower than [`FILTER_BANDWIDTH_MIN`]·ω_c (+∞ with `alpha_drift`
     /// given: the setting is used as given).
-    pub(crate) r_max: F,
+    r_max: F,
     /// The IV's forgetting factor λ at the full dither, and 1 − λ.
     pub(crate) lambda: F,
     pub(crate) one_minus_lambda: F,
@@ -363,6 +364,17 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             c as u32
         }
         F::from_u32(const { central_binomial(N) })
+    }
+
+    /// The noise ratio r capped at [`Self::r_max`]: the filter no slower
+    /// than [`FILTER_BANDWIDTH_MIN`]·ω_c with the derived α drift.
+    #[inline(always)]
+    pub(crate) fn cap_noise_ratio(&self, r: F) -> F {
+        if r < self.r_max {
+            r
+        } else {
+            self.r_max
+        }
     }
 
     /// The covariance unit q·T^{2ρ+1} for the input's authority |β|·a
@@ -557,7 +569,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let unit = start.unit;
         let r = sigma2 / unit;
         let r = if r.is_finite() { r } else { F::one() };
-        let r = if r < om.r_max { r } else { om.r_max };
+        let r = om.cap_noise_ratio(r);
         let z = F::zero();
         // Every field is (re)set below; no second observer on the stack.
         self.r = r;
@@ -721,7 +733,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             let floor = om.sigma2_floor / self.unit;
             if r.is_finite() {
                 let r = if r > floor { r } else { floor };
-                self.r = if r < om.r_max { r } else { om.r_max };
+                self.r = om.cap_noise_ratio(r);
                 self.frozen = false;
                 self.steps = 0;
             }
