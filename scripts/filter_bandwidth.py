@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Robust mode's steady-state filter bandwidth for a plant, with the derived
-α drift (core/src/observer.rs): q = 0.25·(|β|·a)²·ω_c, ω_c = |K₀|^{1/ρ}.
+α drift (core/src/observer.rs): q = 0.2·(|β|·a)²·ω_c, ω_c = |K₀|^{1/ρ}.
 
 The model is the core's: the extended chain (ξ₁ … ξ_ρ, α) behind a
 zero-order hold of period T, α a random walk of intensity q, y = ξ₁ + v with
@@ -49,7 +49,7 @@ def main():
     ap.add_argument("--q", type=float, help="α drift instead of the derived one")
     args = ap.parse_args()
     omega_c = args.k0 ** (1.0 / args.rho)
-    q = args.q if args.q is not None else 0.25 * (args.beta * args.a) ** 2 * omega_c
+    q = args.q if args.q is not None else 0.2 * (args.beta * args.a) ** 2 * omega_c
     print(f"q = {q:.4g}, ω_c = {omega_c:.4g} rad/s")
     print("filter poles (rad/s):", ", ".join(f"{x:.4g}" for x in poles(q, args.sigma, args.T, args.rho)))
 

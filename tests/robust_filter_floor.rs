@@ -68,8 +68,8 @@ fn the_derived_filter_is_no_slower_than_the_loop() {
         rate >= 0.9 * omega_c,
         "slowest filter mode {rate:.3} rad/s, ω_c = {omega_c:.3}"
     );
-    // The derived q for this prior: 0.25·(√(β_min·β_max)·a)²·ω_c, a = 1.
-    let q = 0.25 * (0.002 * 2.5) * omega_c;
+    // The derived q for this prior: 0.2·(√(β_min·β_max)·a)²·ω_c, a = 1.
+    let q = 0.2 * (0.002 * 2.5) * omega_c;
     let given = slowest_rate(Some(q));
     assert!(
         given < 0.75 * omega_c,

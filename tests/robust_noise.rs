@@ -12,17 +12,17 @@
 //! 8 seeds here, or in seeds 1–400 (the last test), fails: a check of those
 //! seeds, sensitive to a rate of a few % (16 of 400 before the slower
 //! acceptance; README, "Beyond the study's 20 seeds"). β̂'s relative error at 30 s has, over 20
-//! seeds (case 2), the median 0.71 % (σ = 1e-4) and 1.28 % (σ = 1e-3) and
-//! the 95th percentile 1.7 % and 3.7 %: the 8-seed median is asserted against the
+//! seeds (case 2), the median 0.70 % (σ = 1e-4) and 1.26 % (σ = 1e-3) and
+//! the 95th percentile 1.6 % and 2.5 %: the 8-seed median is asserted against the
 //! issue's targets (1 % and 3 %) and every run against 10 %. Band and
 //! chatter are compared with ADRC given the true b0 on the same seeds
 //! with a 25 % margin for the 8-seed medians (the 20-seed ratios are at
-//! most 0.97 for the band and 0.97 for the chatter). At σ = 1e-2 no window
+//! most 0.94 for the band and 0.93 for the chatter). At σ = 1e-2 no window
 //! fixes β (every one is refused) and the loop starts from the prior: the
 //! safety events are asserted as above (the 20-seed study: 0 of 20 in
 //! every cell; 10 of 20 diverged in case 1 when the filter started from
 //! the window's β̂ clamped into the whole prior), and band and chatter
-//! against ADRC as above (20-seed ratios 0.88 and 0.19).
+//! against ADRC as above (20-seed ratios 0.90 and 0.19).
 //!
 //! With 20 % of the samples missed at random from t = 5 s (each a
 //! prediction step of the filter), case 1: no run may diverge (7 of 20 did

@@ -855,6 +855,20 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         }
     }
 
+    /// Robust mode: the amplitude of the dither's next draw (the PRBS added
+    /// to u; units of u, ≥ 0): the full amplitude
+    /// ([`crate::Settings::dither_amplitude`]) while β̂ is not yet accurate,
+    /// shrinking with its standard error, and after the exploration time
+    /// the tail sized by the noise (its closed-loop effect on y at DC,
+    /// |β|·d/|K₀|, one σ̂). `None` in paper mode, before the closed loop
+    /// and without a dither.
+    pub fn dither_amplitude(&self) -> Option<F> {
+        match (&self.state.stage, self.config.dither) {
+            (Stage::Observing(o), Some((amplitude, _))) => Some(amplitude * o.dither_scale),
+            _ => None,
+        }
+    }
+
     /// The certificate of the last completed identification window.
     pub fn certificate(&self) -> Option<&Certificate<F>> {
         self.state.certificate.as_ref()

@@ -293,12 +293,12 @@ fn unit_back_substitute<F: Real, const N: usize>(u: &[[F; N]; N], b: &mut [F; N]
     }
 }
 
-/// Square roots ([`Real::root`]) of `v` in place: one loop, so that a stage
-/// has one copy of the inline f32 square root, whatever number it takes.
+/// Square roots of `v` in place, through the one out-of-line copy
+/// ([`crate::real::root_cold`]) that the once-per-start paths share.
 #[inline(always)]
 fn roots_in_place<F: Real>(v: &mut [F]) {
     for x in v.iter_mut() {
-        *x = x.root();
+        *x = crate::real::root_cold(*x);
     }
 }
 

@@ -64,7 +64,8 @@
 //! default the excitation's level) until
 //! β̂'s relative standard error is below
 //! [`crate::Settings::beta_accuracy`], then in proportion to it; after
-//! [`crate::Settings::exploration_time`] a fraction [`TAIL`] of that.
+//! [`crate::Settings::exploration_time`] the tail [`NOISE_TAIL`], sized by
+//! the noise measured there, times that.
 //!
 //! **Output path.** As in paper mode the law is folded so that y(k)→u(k)
 //! is one subtraction and one multiply-add: u(k) = pre + w·(y(k) − ẑ₀⁻(k)).
@@ -85,9 +86,18 @@ pub(crate) const MAX_RICCATI_STEPS: u16 = 4096;
 pub(crate) const SLEW: f64 = 0.025;
 
 /// The dither's amplitude after the exploration time, relative to its
-/// amplitude before: enough to keep the estimator informed of a drifting β,
-/// small beside the law's own activity.
-pub(crate) const TAIL: f64 = 0.01;
+/// amplitude before, until σ̂ is measured there (then [`NOISE_TAIL`]).
+const TAIL: f64 = 0.01;
+
+/// The dither's tail in noise units. At the end of the exploration time,
+/// where σ̂ is measured from the innovations, the dither's amplitude
+/// becomes d = NOISE_TAIL·σ̂·|K₀|/|β_law| (at most the full amplitude):
+/// its closed-loop effect on y at DC, |β|·d/|K₀| (ξ^(ρ) = K·ξ + β·d), is
+/// then NOISE_TAIL·σ̂. Unit-free: it follows the noise rather than u's
+/// units, so the dither's share of the band is the noise's on every plant,
+/// and noise-free the dither stops (the measurements: docs/decisions.md,
+/// "The dither's tail sized by the noise").
+const NOISE_TAIL: f64 = 1.0;
 
 /// Standard errors by which β̂ must fix the declared sign to be accepted.
 pub(crate) const ACCEPT_STANDARD_ERRORS: f64 = 4.0;
@@ -101,9 +111,10 @@ const EXPLORATION_TIME_CONSTANTS: f64 = 70.0;
 const FORGETTING_TIME_CONSTANTS: f64 = 270.0;
 
 /// The derived α drift per (β̂·a)²·ω_c (`Settings::alpha_drift`): α's
-/// random walk moves it by half the input's authority β̂·a per
-/// closed-loop time constant.
-const ALPHA_DRIFT_PER_AUTHORITY: f64 = 0.25;
+/// random walk moves it by √0.2 ≈ 0.45 of the input's authority β̂·a
+/// (RMS) per closed-loop time constant. Measured on the family (0.25
+/// before; docs/decisions.md, "The derived α drift's factor").
+const ALPHA_DRIFT_PER_AUTHORITY: f64 = 0.2;
 
 /// The derived α drift's floor, as the filter's bandwidth in closed-loop
 /// bandwidths ω_c. The steady-state filter on the chain (q, σ², period T,
@@ -187,6 +198,9 @@ pub(crate) struct Observer<F, const N: usize> {
     /// setting.
     pub(crate) dither: F,
     pub(crate) dither_scale: F,
+    /// The dither's relative amplitude after the exploration time: set
+    /// there from σ̂ and the law's β ([`NOISE_TAIL`]).
+    pub(crate) tail: F,
     /// Prepared output terms: u = pre + w·(y − z₀); q_l = q_z·L (changes
     /// only with the gain or the law).
     pub(crate) pre: F,
@@ -237,6 +251,9 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     pub(crate) den_floor: F,
     /// The relative standard error of β̂ below which the dither shrinks.
     pub(crate) beta_accuracy: F,
+    /// |K₀|/a, a the dither's full amplitude (0 without a dither): the
+    /// tail's relative amplitude per σ̂/|β_law| ([`NOISE_TAIL`]).
+    pub(crate) tail_per_noise: F,
     /// Closed-loop samples of full dither (the exploration time / T).
     pub(crate) exploration_samples: u16,
     /// The prior on |β| and the declared sign (+1/−1).
@@ -341,6 +358,13 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             slew_down: (F::one() - F::from_f64(SLEW)) * sign,
             slew_up: (F::one() + F::from_f64(SLEW)) * sign,
             beta_accuracy: st.beta_accuracy,
+            tail_per_noise: {
+                let a = st
+                    .dither_amplitude
+                    .unwrap_or(st.excitation.level())
+                    .to_f64();
+                F::from_f64(if a > 0.0 { k0 / a } else { 0.0 })
+            },
             exploration_samples: explore.clamp(0.0, 65_535.0) as u16,
             beta_min: st.beta_min,
             beta_max,
@@ -538,6 +562,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             c: z,
             dither: z,
             dither_scale: z,
+            tail: z,
             pre: z,
             w: z,
             q_l: z,
@@ -583,6 +608,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.p00_settled = F::infinity();
         self.dither = z;
         self.dither_scale = F::one();
+        self.tail = F::from_f64(TAIL);
         self.gain = [z; N];
         self.z = [z; N];
         self.p = [[z; N]; N];
@@ -727,16 +753,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.sensitivities(om, u, d, corrected);
         self.z = chain_step(&z_post, self.zeta_f * u);
         if corrected && self.seen == om.exploration_samples {
-            // The end of exploration: σ² from the innovations (Mehra),
-            // now that β̂ is in force; the recursion converges again.
-            let r = self.e2_fast / self.unit - self.p[0][0];
-            let floor = om.sigma2_floor / self.unit;
-            if r.is_finite() {
-                let r = if r > floor { r } else { floor };
-                self.r = om.cap_noise_ratio(r);
-                self.frozen = false;
-                self.steps = 0;
-            }
+            self.end_exploration(om);
         }
         if !self.frozen {
             self.riccati_predict();
@@ -756,6 +773,26 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.dither = d_next;
         self.prepare();
         z_post
+    }
+
+    /// The end of the exploration time (once per start): σ² measured from
+    /// the innovations (Mehra), now that β̂ is in force, and the recursion
+    /// converging again to the new ratio; the dither's tail sized by σ̂
+    /// ([`NOISE_TAIL`]). A non-finite measurement keeps both as they were.
+    #[inline(always)]
+    fn end_exploration(&mut self, om: &ObserverModel<F, N>) {
+        let r = self.e2_fast / self.unit - self.p[0][0];
+        let floor = om.sigma2_floor / self.unit;
+        if r.is_finite() {
+            let r = if r > floor { r } else { floor };
+            // d/a = NOISE_TAIL·σ̂·|K₀|/(|β_law|·a), at most 1.
+            let tail = F::from_f64(NOISE_TAIL) * (r * self.unit).root() * om.tail_per_noise
+                / self.beta_law.fabs();
+            self.tail = if tail < F::one() { tail } else { F::one() };
+            self.r = om.cap_noise_ratio(r);
+            self.frozen = false;
+            self.steps = 0;
+        }
     }
 
     /// One recursive-IV step with the prediction error `e`: regressor ψ =
@@ -855,7 +892,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             F::one()
         };
         self.dither_scale = if self.seen >= om.exploration_samples {
-            scale * F::from_f64(TAIL)
+            scale * self.tail
         } else {
             scale
         };

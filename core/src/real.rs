@@ -57,6 +57,17 @@ pub fn root<F: Real>(x: F) -> F {
     x.root()
 }
 
+/// √x out of line: one copy of the square root for the paths that run
+/// once per window (the certificate's 2ρ + 9 roots at the hand-over), in
+/// place of an inlined copy (on the Cortex-M4F the integer square root is
+/// about 140 bytes of code). The per-sample path and the filter's start
+/// keep theirs: a call there costs the caller register saves, and the
+/// start's frame is the step's deepest (the stack target).
+#[inline(never)]
+pub(crate) fn root_cold<F: Real>(x: F) -> F {
+    x.root()
+}
+
 /// 1/n!, n = 0..=16, in f64 (evaluated at compile time).
 const INV_FACTORIAL_F64: [f64; 17] = {
     let mut t = [1.0f64; 17];

@@ -154,7 +154,7 @@ pub struct Settings<F> {
     /// assumes for α (E\[(α(t+h) − α(t))²\] = q·h, in (units of α)²/s;
     /// `> 0`). Larger tracks a faster-changing α at a higher noise gain.
     /// `None` (the default): derived at the hand-over from what the
-    /// controller knows, q = 0.25·(β̂·a)²·ω_c, with a the excitation's level
+    /// controller knows, q = 0.2·(β̂·a)²·ω_c, with a the excitation's level
     /// ([`Excitation::level`]) and ω_c = |K₀|^{1/ρ} the closed loop's
     /// bandwidth: α's changes over one closed-loop time constant are
     /// measured against the input's authority β̂·a, so that q carries the
@@ -187,8 +187,10 @@ pub struct Settings<F> {
     pub beta_accuracy: F,
     /// Robust mode: seconds of closed-loop operation with the full dither
     /// (`≥ 0`; counted up to 65,535 samples); afterwards the dither drops to
-    /// a hundredth, so that the identification's excitation costs little in
-    /// steady state. `None` (the default): 70 closed-loop time constants,
+    /// its tail, sized by the noise measured there (its closed-loop effect
+    /// on y at DC one σ̂; at most the full amplitude), so that the
+    /// identification's excitation costs little in steady state and none
+    /// noise-free. `None` (the default): 70 closed-loop time constants,
     /// 70/ω_c.
     #[cfg_attr(feature = "serde", serde(default))]
     pub exploration_time: Option<F>,

@@ -138,12 +138,12 @@ int32_t ddfl_f64_config_default(ddfl_config_f64 *cfg, double sample_period);
     int32_t NAME##_set_reference(NAME *c, const F *ref);   /* rho + 1 values */ \
     int32_t NAME##_restart_excitation(NAME *c);
 
-#define DDFL_F32_R1_SIZE 600
+#define DDFL_F32_R1_SIZE 608
 #define DDFL_F32_R2_SIZE 808
 #define DDFL_F32_R3_SIZE 1072
-#define DDFL_F64_R1_SIZE 1128
-#define DDFL_F64_R2_SIZE 1544
-#define DDFL_F64_R3_SIZE 2072
+#define DDFL_F64_R1_SIZE 1144
+#define DDFL_F64_R2_SIZE 1552
+#define DDFL_F64_R3_SIZE 2080
 
 DDFL_VARIANT(ddfl_f32_r1, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R1_SIZE)
 DDFL_VARIANT(ddfl_f32_r2, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R2_SIZE)

@@ -37,6 +37,7 @@ trait Shaped: Send + Sync {
     fn beta_hat(&self) -> Option<f64>;
     fn beta_law(&self) -> Option<f64>;
     fn beta_filter(&self) -> Option<f64>;
+    fn dither_amplitude(&self) -> Option<f64>;
     fn diagnostics(&self) -> ddfl_core::Diagnostics;
     fn rho(&self) -> usize;
     /// One step per y (NaN: missed) into `u`, and per step the phase code
@@ -103,6 +104,9 @@ where
     }
     fn beta_filter(&self) -> Option<f64> {
         self.0.beta_filter().map(Real::to_f64)
+    }
+    fn dither_amplitude(&self) -> Option<f64> {
+        self.0.dither_amplitude().map(Real::to_f64)
     }
     fn diagnostics(&self) -> ddfl_core::Diagnostics {
         self.0.diagnostics()
@@ -349,6 +353,13 @@ impl Controller {
     #[getter]
     fn beta_filter(&self) -> Option<f64> {
         self.inner.beta_filter()
+    }
+
+    /// Robust mode: the amplitude of the dither's next draw (units of u),
+    /// else None.
+    #[getter]
+    fn dither_amplitude(&self) -> Option<f64> {
+        self.inner.dither_amplitude()
     }
 
     /// The last sample's ξ̂ (ρ values), or None.

@@ -105,3 +105,7 @@ def test_beta_filter_is_robust_modes_and_in_the_prior(repo):
     # The filter's β starts in the prior's lower half and moves towards the
     # accepted β̂ inside the prior, with the declared sign.
     assert 0.2 <= robust.beta_filter <= 20.0
+    # Within the exploration time the dither has its full amplitude (the
+    # excitation's level, 1) or less, as β̂'s standard error allows.
+    assert paper.dither_amplitude is None
+    assert 0.0 < robust.dither_amplitude <= 1.0

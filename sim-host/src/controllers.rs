@@ -72,6 +72,8 @@ pub struct StepReport {
     pub beta_from_prior: bool,
     /// Robust mode: the β the filter predicts with.
     pub beta_filter: Option<f64>,
+    /// Robust mode: the dither's amplitude from the coming sample on.
+    pub dither_amplitude: Option<f64>,
     /// The identification window's β̂ and its statistical standard error
     /// (the certificate's), once the window has completed.
     pub window_beta: Option<(f64, f64)>,
@@ -334,6 +336,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Ddfl<F, RHO, N, 
             refusal: self.refusal(),
             beta_from_prior: self.ctl.diagnostics().beta_from_prior,
             beta_filter: self.ctl.beta_filter().map(Real::to_f64),
+            dither_amplitude: self.ctl.dither_amplitude().map(Real::to_f64),
             window_beta: self
                 .ctl
                 .certificate()

@@ -59,6 +59,10 @@ class Controller:
     def beta_filter(self) -> Optional[float]:
         """Robust mode: the β its filter predicts with (None in paper mode)."""
     @property
+    def dither_amplitude(self) -> Optional[float]:
+        """Robust mode: the amplitude of the dither's next draw (units of u;
+        None in paper mode)."""
+    @property
     def xi_hat(self) -> Optional[List[float]]: ...
     @property
     def alpha_hat(self) -> Optional[float]: ...

@@ -1,0 +1,100 @@
+//! Robust mode's dither after the exploration time is sized by the noise
+//! (core/src/observer.rs, `NOISE_TAIL`): its amplitude d is such that its
+//! closed-loop effect on y at DC, |β|·d/|K₀|, is one σ̂ (σ̂ measured from
+//! the innovations at the end of the exploration time), times the factor
+//! min(1, SE/(0.5 %·β̂)) by which a β̂ more accurate than `beta_accuracy`
+//! shrinks it further.
+//!
+//! Model and tolerances. On the paper's plant (case 1, β = 2, K₀ = −20,
+//! T = 0.02; exploration time 70/ω_c = 15.65 s) β̂'s standard error stays
+//! above 0.5 % at σ ≥ 1e-4, so the factor is 1 and, at 25 s, the ratio
+//! |β_law|·d/(|K₀|·σ̂) with the controller's own β_law and σ̂
+//! (`noise_level`) is 1 but for β_law's movement since the end of the
+//! exploration time (the gate's slew; measured 0.987–1.043 on seeds 1–5 at
+//! σ = 1e-4, 1e-3, 1e-2): asserted within [0.9, 1.1]. Against the true σ
+//! the ratio |β|·d/(|K₀|·σ) is σ̂/σ: σ̂ is the innovations' variance less the
+//! filter's prediction variance, and the innovations also carry what α's
+//! random walk does not predict, more so the smaller the noise (measured
+//! 1.8–2.9 at σ = 1e-4, 1.3–1.7 at 1e-3, 1.08–1.20 at 1e-2): asserted
+//! within [0.8, 4]. The former fixed tail, 1 % of the full amplitude 1,
+//! gives own ratios of about 4.7 and 0.1 at σ = 1e-4 and 1e-2, and true
+//! ratios 10 and 0.1: it fails both.
+//!
+//! Noise-free, the tail vanishes with σ̂ (at its floor, y_resolution²/12 =
+//! 0), so case 2, whose α depends on ξ alone, converges as the paper says
+//! (ξ → 0): ‖ξ‖ at 30 s ≤ 1e-5 on seeds 1–5 (measured 3e-20 to 8e-18: the
+//! exploration dither's response has decayed at the closed loop's slowest
+//! pole, −2.76 rad/s, over the 14 s after it). With the fixed 1 % tail the
+//! dither moved y by |β|·0.01/|K₀| = 1e-3 at DC, and the band over the
+//! last third was 8.2e-4 (`cargo run --release -- study
+//! scenarios/noise_case2.toml --sigmas 0`, before the change).
+use ddfl::sim::sampled_loop::Record;
+use ddfl::sim::study::{Contender, Sensor, StudyScenario};
+
+const SEEDS: u64 = 5;
+
+fn scenario(file: &str) -> StudyScenario {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    StudyScenario::from_file(&path).expect("scenario")
+}
+
+fn run(st: &StudyScenario, sigma: f64, seed: u64, seconds: f64) -> Vec<Record> {
+    let mut rec: Vec<Record> = Vec::new();
+    st.run_recording(
+        Contender::Robust,
+        Sensor::Noise(sigma),
+        seed,
+        Some(seconds),
+        &mut rec,
+    )
+    .expect("run");
+    rec
+}
+
+#[test]
+fn the_tail_moves_y_by_one_noise_level() {
+    let st = scenario("scenarios/noise_case1.toml");
+    // The plant's β and |K₀| (noise_case1.toml).
+    let (beta, k0) = (2.0, 20.0);
+    for sigma in [1e-4, 1e-3, 1e-2] {
+        for seed in 1..=SEEDS {
+            let rec = run(&st, sigma, seed, 25.0);
+            let last = rec.last().expect("samples");
+            let d = last.rep.dither_amplitude.expect("robust mode's dither");
+            let beta_law = last.rep.beta_law.expect("the law's β").abs();
+            let sigma_hat = last.rep.noise_level.expect("σ̂");
+            let own = beta_law * d / (k0 * sigma_hat);
+            let true_ratio = beta * d / (k0 * sigma);
+            eprintln!(
+                "σ = {sigma:e}, seed {seed}: |β_law|·d/(|K₀|·σ̂) = {own:.4}, |β|·d/(|K₀|·σ) = {true_ratio:.3}"
+            );
+            assert!(
+                (0.9..=1.1).contains(&own),
+                "σ = {sigma:e}, seed {seed}: {own:.4}"
+            );
+            assert!(
+                (0.8..=4.0).contains(&true_ratio),
+                "σ = {sigma:e}, seed {seed}: {true_ratio:.3}"
+            );
+        }
+    }
+}
+
+#[test]
+fn noise_free_the_tail_vanishes_and_xi_goes_to_zero() {
+    let st = scenario("scenarios/noise_case2.toml");
+    for seed in 1..=SEEDS {
+        let rec = run(&st, 0.0, seed, 30.0);
+        let last = rec.last().expect("samples");
+        let xi = last
+            .truth
+            .xi
+            .iter()
+            .take(2)
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt();
+        eprintln!("seed {seed}: ‖ξ(30 s)‖ = {xi:.3e}");
+        assert!(xi <= 1e-5, "seed {seed}: ‖ξ(30 s)‖ = {xi:.3e}");
+    }
+}
