@@ -635,10 +635,13 @@ pub fn band_target(best_adrc: f64, c: &Cell) -> f64 {
 /// among those that lost no run, its ω_o and band (at σ = 0 at least 1e-6 ×
 /// the y scale: [`band_target`]); their ratio; the ADRC
 /// tunings that have both a smaller band and a smaller chatter (robust mode
-/// is dominated by them); and robust mode's lost runs. Markdown.
+/// is dominated by them); robust mode's β tracking; and its start peak
+/// (max ‖ξ‖ over the first 10 s: the median and the worst seed) over the
+/// smallest among the ADRC tunings that lost no run (issue 21's start
+/// target: ≤ 2 and ≤ 3). Markdown.
 pub fn comparison(cells: &[Cell]) -> String {
     let mut out = String::from(
-        "| scenario | σ | robust: diverged | band | chatter | best ADRC (ω_o) | target band | band ÷ target | dominated by | β tracking |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "| scenario | σ | robust: diverged | band | chatter | best ADRC (ω_o) | target band | band ÷ target | dominated by | β tracking | start ÷ best ADRC (median / worst) |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for c in cells.iter().filter(|c| c.contender == Contender::Robust) {
         let adrc: Vec<&Cell> = cells
@@ -663,6 +666,22 @@ pub fn comparison(cells: &[Cell]) -> String {
                     .to_string()
             })
             .collect();
+        // The start peak against the smallest ADRC's (median, and worst
+        // seed against worst seed), over the tunings that lost no run.
+        let held = || adrc.iter().filter(|a| a.diverged == 0);
+        let start_median = held()
+            .map(|a| a.start_peak_median)
+            .fold(f64::INFINITY, f64::min);
+        let start_max = held()
+            .map(|a| a.start_peak_max)
+            .fold(f64::INFINITY, f64::min);
+        let ratio = |x: f64, r: f64| {
+            if r.is_finite() && r > 0.0 {
+                format!("{:.2}", x / r)
+            } else {
+                "–".into()
+            }
+        };
         let (label, band) = match best {
             Some(b) => (
                 b.contender
@@ -674,7 +693,7 @@ pub fn comparison(cells: &[Cell]) -> String {
             None => ("none (all lose runs)".into(), f64::NAN),
         };
         out.push_str(&format!(
-            "| {} | {} | {}/{} | {} | {} | {label} | {} | {} | {} | {} |\n",
+            "| {} | {} | {}/{} | {} | {} | {label} | {} | {} | {} | {} | {} / {} |\n",
             c.scenario,
             c.sensor.label(),
             c.diverged,
@@ -693,6 +712,8 @@ pub fn comparison(cells: &[Cell]) -> String {
                 dominated.join(", ")
             },
             pct(c.beta_tracking_median),
+            ratio(c.start_peak_median, start_median),
+            ratio(c.start_peak_max, start_max),
         ));
     }
     out
