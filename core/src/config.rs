@@ -87,7 +87,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Config<F, RHO, N
             beta_prior: prior.robust_start(),
             observer,
             dither: {
-                let a = s.dither_amplitude.unwrap_or(s.excitation.level());
+                let a = s.dither_level();
                 (a > F::zero()).then_some((a, s.dither_hold))
             },
             // `l` ≤ MAX_COLUMNS < 2^16, checked above.

@@ -359,10 +359,7 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             slew_up: (F::one() + F::from_f64(SLEW)) * sign,
             beta_accuracy: st.beta_accuracy,
             tail_per_noise: {
-                let a = st
-                    .dither_amplitude
-                    .unwrap_or(st.excitation.level())
-                    .to_f64();
+                let a = st.dither_level().to_f64();
                 F::from_f64(if a > 0.0 { k0 / a } else { 0.0 })
             },
             exploration_samples: explore.clamp(0.0, 65_535.0) as u16,

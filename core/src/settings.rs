@@ -250,6 +250,13 @@ fn default_max_excitation() -> u32 {
 }
 
 impl<F: Real> Settings<F> {
+    /// Robust mode's full dither amplitude (units of u): `dither_amplitude`,
+    /// by default the excitation's level. One source for the controller's
+    /// dither and for the tail's size per noise.
+    pub(crate) fn dither_level(&self) -> F {
+        self.dither_amplitude.unwrap_or(self.excitation.level())
+    }
+
     /// The paper's defaults for sample period `t` and gains `k` (ρ values):
     /// unit Gaussian excitation clipped at ±4σ, seed 1, no actuator or
     /// plausibility limits, hold as the safe action, β_min = 1e-6, no

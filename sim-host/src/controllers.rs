@@ -72,7 +72,7 @@ pub struct StepReport {
     pub beta_from_prior: bool,
     /// Robust mode: the β the filter predicts with.
     pub beta_filter: Option<f64>,
-    /// Robust mode: the dither's amplitude from the coming sample on.
+    /// Robust mode: the amplitude of the dither's next draw.
     pub dither_amplitude: Option<f64>,
     /// The identification window's β̂ and its statistical standard error
     /// (the certificate's), once the window has completed.

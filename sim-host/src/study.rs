@@ -652,10 +652,17 @@ pub fn comparison(cells: &[Cell]) -> String {
                     && matches!(a.contender, Contender::AdrcB0 { .. })
             })
             .collect();
-        let best = adrc
-            .iter()
-            .filter(|a| a.diverged == 0)
-            .min_by(|a, b| a.band.total_cmp(&b.band));
+        // The tunings that lost no run, and a ratio to one of their figures
+        // ("–" without a positive finite one).
+        let held = || adrc.iter().filter(|a| a.diverged == 0);
+        let ratio = |x: f64, r: f64| {
+            if r.is_finite() && r > 0.0 {
+                format!("{:.2}", x / r)
+            } else {
+                "–".into()
+            }
+        };
+        let best = held().min_by(|a, b| a.band.total_cmp(&b.band));
         let dominated: Vec<String> = adrc
             .iter()
             .filter(|a| band_target(a.band, c) < c.band && a.chatter < c.chatter)
@@ -667,21 +674,13 @@ pub fn comparison(cells: &[Cell]) -> String {
             })
             .collect();
         // The start peak against the smallest ADRC's (median, and worst
-        // seed against worst seed), over the tunings that lost no run.
-        let held = || adrc.iter().filter(|a| a.diverged == 0);
+        // seed against worst seed).
         let start_median = held()
             .map(|a| a.start_peak_median)
             .fold(f64::INFINITY, f64::min);
         let start_max = held()
             .map(|a| a.start_peak_max)
             .fold(f64::INFINITY, f64::min);
-        let ratio = |x: f64, r: f64| {
-            if r.is_finite() && r > 0.0 {
-                format!("{:.2}", x / r)
-            } else {
-                "–".into()
-            }
-        };
         let (label, band) = match best {
             Some(b) => (
                 b.contender
@@ -701,11 +700,7 @@ pub fn comparison(cells: &[Cell]) -> String {
             num(c.band),
             num(c.chatter),
             num(band),
-            if band.is_finite() && band > 0.0 {
-                format!("{:.2}", c.band / band)
-            } else {
-                "–".into()
-            },
+            ratio(c.band, band),
             if dominated.is_empty() {
                 "–".into()
             } else {
