@@ -643,6 +643,9 @@ pub fn comparison(cells: &[Cell]) -> String {
     let mut out = String::from(
         "| scenario | σ | robust: diverged | band | chatter | best ADRC (ω_o) | target band | band ÷ target | dominated by | β tracking | start ÷ best ADRC (median / worst) |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
+    // The summary under the table: noisy cells (σ > 0 or an ADC) and all.
+    let (mut logs, mut behind, mut noisy, mut dominated_cells) = (Vec::new(), 0, 0, 0);
+    let (mut lost, mut runs, mut start_met, mut rows) = (0, 0, 0, 0);
     for c in cells.iter().filter(|c| c.contender == Contender::Robust) {
         let adrc: Vec<&Cell> = cells
             .iter()
@@ -691,6 +694,21 @@ pub fn comparison(cells: &[Cell]) -> String {
             ),
             None => ("none (all lose runs)".into(), f64::NAN),
         };
+        rows += 1;
+        dominated_cells += usize::from(!dominated.is_empty());
+        start_met += usize::from(
+            c.start_peak_median <= 2.0 * start_median && c.start_peak_max <= 3.0 * start_max,
+        );
+        if !(c.sigma == 0.0 && matches!(c.sensor, Sensor::Noise(_))) {
+            noisy += 1;
+            lost += c.diverged;
+            runs += c.seeds;
+            let q = c.band / band;
+            behind += usize::from(!(q <= 2.0));
+            if q.is_finite() && q > 0.0 {
+                logs.push(q.ln());
+            }
+        }
         out.push_str(&format!(
             "| {} | {} | {}/{} | {} | {} | {label} | {} | {} | {} | {} | {} / {} |\n",
             c.scenario,
@@ -711,5 +729,10 @@ pub fn comparison(cells: &[Cell]) -> String {
             ratio(c.start_peak_max, start_max),
         ));
     }
+    let geomean = (logs.iter().sum::<f64>() / logs.len() as f64).exp();
+    out.push_str(&format!(
+        "\nOver the {} noisy cells (σ > 0 or an ADC) with a finite band ÷ target, its geometric mean is {geomean:.2}; {behind} of the {noisy} noisy cells are more than 2× behind (a lost run counts as ∞), and {lost} of their {runs} robust runs are lost. {dominated_cells} of the {rows} cells are dominated; the start target (≤ 2 / ≤ 3) is met in {start_met} of them.\n",
+        logs.len(),
+    ));
     out
 }
