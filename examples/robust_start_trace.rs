@@ -6,8 +6,8 @@
 //! sample: y, u, α and α̂, the IV's β̂, the filter's β_f and the law's β.
 //! Every β is printed relative to the plant's β (the study's b0).
 //!
-//! `cargo run --release --example robust_start_trace -- FILE [--sigma S]
-//! [--seeds N] [--duration SECONDS] [--csv SEED] [--every K]` (σ in units
+//! `cargo run --release --example robust_start_trace -- FILE [--sigma S |
+//! --adc BITS:LO:HI] [--f32] [--seeds N] [--duration SECONDS] [--csv SEED] [--every K]` (σ in units
 //! of the file's `[study] y_scale`, 1e-2 by default; seeds 1..=N, 20 by
 //! default; 2 s by default; every K-th sample of the CSV).
 //! docs/decisions.md ("A safe start after a refused window") quotes it.
@@ -23,6 +23,12 @@ struct Args {
     /// The noise level, in units of the file's y scale.
     #[arg(long, default_value_t = 1e-2)]
     sigma: f64,
+    /// An ADC instead of the noise: BITS:LO:HI (as `ddfl study --adc`).
+    #[arg(long)]
+    adc: Option<String>,
+    /// The f32 controller instead of the f64 one.
+    #[arg(long)]
+    f32: bool,
     /// Seeds 1..=N.
     #[arg(long, default_value_t = 20)]
     seeds: u64,
@@ -42,14 +48,21 @@ fn main() -> Result<(), String> {
     let st = StudyScenario::from_file(&args.file)?;
     let beta = st.b0;
     let rel = |b: Option<f64>| b.map_or(f64::NAN, |b| b / beta);
-    println!("{}, σ = {:e} (× y scale):\n", st.scenario.name, args.sigma);
+    let sensor = match &args.adc {
+        Some(a) => Sensor::parse_adc(a)?,
+        None => Sensor::Noise(args.sigma),
+    };
+    println!("{}, {} (σ × y scale):\n", st.scenario.name, sensor.label());
     println!("| seed | window | window β̂/β | its SE/|β| | law's β/β at +20, +50, +100 | peak |y|/|y(0)| | left 1000·|y(0)| at (s) |");
     println!("|---|---|---|---|---|---|---|");
-    let sensor = Sensor::Noise(args.sigma);
     for seed in 1..=args.seeds {
         let mut rec: Vec<Record> = Vec::new();
         st.run_recording(
-            Contender::Robust,
+            if args.f32 {
+                Contender::RobustF32
+            } else {
+                Contender::Robust
+            },
             sensor,
             seed,
             Some(args.duration),

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 /// The family's plants that robust mode does not yet hold at every σ ≤
 /// 1e-2 in f64 and f32 (the robust-mode issue empties this list).
-const NOT_YET_COVERED: &[&str] = &["r2_micro_stage", "r3_vdp", "r4_two_masses"];
+const NOT_YET_COVERED: &[&str] = &["r2_micro_stage", "r4_two_masses"];
 
 fn family() -> Vec<(String, PathBuf)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/family");

@@ -55,10 +55,16 @@
 //! **Gated, bumpless acceptance.** The filter predicts with ζ_f and the law
 //! divides by β_law. While β̂ fixes the declared sign by
 //! [`ACCEPT_STANDARD_ERRORS`] standard errors (IV covariance σₑ²·P²·M, M the
-//! instruments' weighted energy) and lies in the prior, ζ_f moves towards ζ̂
-//! by [`SLEW`] of the way per sample and β_law towards the upper confidence
-//! bound β̂ + 2·SE (clamped into [β_min, β_max]; over-estimating β is the
-//! safe side) by at most [`SLEW`] relative per sample.
+//! instruments' weighted energy, σₑ² the innovations' mean square over the
+//! samples seen) and lies in the prior, ζ_f moves towards ζ̂ by [`SLEW`] of
+//! the way per sample and β_law towards the upper confidence bound
+//! β̂ + [`LAW_UCB`]·SE (clamped into [β_min, β_max]; over-estimating β is
+//! the safe side) by at most [`SLEW`] relative per sample. Before that,
+//! from the IV's [`MIN_IV_SAMPLES`]th sample, the unaccepted β̂ still
+//! bounds β: β_f moves into β̂ ± [`FILTER_BOUND`]·SE and β_law towards the
+//! upper bound, but not below β_f — with β_law ≥ β_f the law's quasi-static
+//! loop gain β/(β_law + β − β_f) is at most 1, so a law that started on
+//! β_max comes down without waiting for the sign to be certain.
 //!
 //! **Dither.** Full amplitude ([`crate::Settings::dither_amplitude`], by
 //! default the excitation's level) until
@@ -104,6 +110,13 @@ pub(crate) const ACCEPT_STANDARD_ERRORS: f64 = 4.0;
 
 /// Standard errors above the window's β̂ at which the law starts.
 const START_UCB: f64 = 2.0;
+
+/// Standard errors above the IV's β̂ that the law's β follows.
+const LAW_UCB: f64 = 1.0;
+
+/// The half-width, in standard errors, of the confidence interval around
+/// an unaccepted β̂ into which the filter's β_f is moved.
+const FILTER_BOUND: f64 = 2.0;
 
 /// The derived defaults' time scales, in closed-loop time constants 1/ω_c
 /// (ω_c = |K₀|^{1/ρ}): the exploration time and the IV's memory.
@@ -177,8 +190,10 @@ pub(crate) struct Observer<F, const N: usize> {
     /// The noise-free closed-loop response to the dither (scaled ξ; the
     /// last entry stays 0).
     pub(crate) zd: [F; N],
-    /// Exponentially weighted means of e²: with the IV's memory, and with
-    /// a memory of [`NOISE_MEMORY`] samples.
+    /// Means of e²: over the samples seen up to the IV's memory, then
+    /// exponential with it (in units of the settled prediction variance;
+    /// [`Self::iv_step`]), and exponential with a memory of
+    /// [`NOISE_MEMORY`] samples.
     pub(crate) e2: F,
     pub(crate) e2_fast: F,
     /// Closed-loop samples seen (saturating).
@@ -234,15 +249,16 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     /// slower than [`FILTER_BANDWIDTH_MIN`]·ω_c (+∞ with `alpha_drift`
     /// given: the setting is used as given).
     r_max: F,
-    /// The IV's forgetting factor λ at the full dither, and 1 − λ.
-    pub(crate) lambda: F,
+    /// 1 − λ, λ the IV's forgetting factor at the full dither.
     pub(crate) one_minus_lambda: F,
     /// sign·(1 − SLEW) and sign·(1 + SLEW): the law's β may move by SLEW
     /// relative per sample.
     pub(crate) slew_down: F,
     pub(crate) slew_up: F,
-    /// sign/T^ρ: β times the declared sign per ζ.
+    /// sign/T^ρ: β times the declared sign per ζ; sign·T^ρ: ζ per β times
+    /// the declared sign.
     pub(crate) sign_inv_t_rho: F,
+    pub(crate) sign_t_rho: F,
     /// 1/T^{2ρ}: the variance of β per variance of ζ.
     pub(crate) inv_t_rho2: F,
     /// √ε: the relative change of the gain at which it counts as settled.
@@ -349,12 +365,12 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             } else {
                 F::infinity()
             },
-            lambda: F::from_f64(lambda),
             one_minus_lambda: F::from_f64(1.0 - lambda),
             den_floor: F::epsilon() * F::from_f64(lambda),
             gain_tolerance: F::epsilon().root(),
             inv_t_rho2: F::from_f64(libm::pow(t, -2.0 * rho as f64)),
             sign_inv_t_rho: inv_t_pow[N - 1] * sign,
+            sign_t_rho: t_pow[N - 1] * sign,
             slew_down: (F::one() - F::from_f64(SLEW)) * sign,
             slew_up: (F::one() + F::from_f64(SLEW)) * sign,
             beta_accuracy: st.beta_accuracy,
@@ -810,7 +826,34 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let x = om.one_minus_lambda * self.dither_scale * self.dither_scale;
         let lambda = F::one() - x;
         let e_sq = e * e;
-        self.e2 = om.lambda * self.e2 + om.one_minus_lambda * e_sq;
+        // After a missed sample the prediction's variance P⁻₀₀ + r is above
+        // its settled value until the gain has settled again: e² counts in
+        // the settled units (before the first settling, as it is).
+        let e_norm = if self.frozen {
+            e_sq
+        } else {
+            let ratio = (self.p00_settled + self.r) / (self.p[0][0] + self.r);
+            if ratio < F::one() {
+                e_sq * ratio
+            } else {
+                e_sq
+            }
+        };
+        // σₑ² for the IV's variance: the mean of e² over the samples seen
+        // (the start's value, the window's residual, counting as one), then
+        // an exponential mean with the IV's memory 1/(1 − λ) (`seen`
+        // saturates at 65,535: a longer memory averages over about that
+        // many samples). The start's value alone, with the memory's weight,
+        // understated the start transient's innovations by orders of
+        // magnitude (docs/decisions.md, "The law on the IV's confidence
+        // interval").
+        let we = F::one() / F::from_u32(u32::from(self.seen) + 2);
+        let we = if we > om.one_minus_lambda {
+            we
+        } else {
+            om.one_minus_lambda
+        };
+        self.e2 = self.e2 + we * (e_norm - self.e2);
         if self.seen <= om.exploration_samples {
             self.e2_fast = self.e2_fast + F::from_f64(1.0 / NOISE_MEMORY) * (e_sq - self.e2_fast);
         }
@@ -833,39 +876,86 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.piv = self.piv * inv;
     }
 
-    /// The gate: ζ_f towards ζ̂ while β̂ fixes the declared sign by
-    /// [`ACCEPT_STANDARD_ERRORS`] and lies in the prior; the law's β towards
-    /// the upper confidence bound, both bumpless; the dither's amplitude.
+    /// The gate and the law's β, from the IV's [`MIN_IV_SAMPLES`]th sample
+    /// on. While β̂ fixes the declared sign by [`ACCEPT_STANDARD_ERRORS`]
+    /// and lies in the prior (accepted), ζ_f moves towards ζ̂ and the law's
+    /// β towards the upper confidence bound β̂ + [`LAW_UCB`]·SE. While it
+    /// does not, β̂ still bounds β: the filter's β_f moves into the interval
+    /// β̂ ± [`FILTER_BOUND`]·SE (within the prior) where it lies outside,
+    /// and the law's β towards the larger of that upper bound and β_f.
+    /// Each move is bumpless ([`SLEW`]); the dither's amplitude follows the
+    /// accepted β̂'s standard error, and is full while none is accepted.
     #[inline(always)]
     fn accept(&mut self, om: &ObserverModel<F, N>) {
         let zeta = self.zeta;
         // σₑ²·(P²·M + P·(1 − λ)): the IV variance, plus the prior's share
         // (which dominates before the instruments carry information).
         let var = self.e2 * (self.piv * self.piv * self.m + self.piv.fabs() * om.one_minus_lambda);
-        // β̂ times the declared sign (|β̂| when the sign is right): in the
-        // prior, β_min > 0, only with the declared sign.
-        let beta = zeta * om.sign_inv_t_rho;
-        let k2 = F::from_f64(ACCEPT_STANDARD_ERRORS * ACCEPT_STANDARD_ERRORS);
-        let certain = zeta * zeta > k2 * var
-            && beta >= om.beta_min
-            && beta <= om.beta_max
-            && self.seen >= MIN_IV_SAMPLES;
         // SE² = var/T^{2ρ}; √ by one Newton step from the last value.
         let se2 = var * om.inv_t_rho2;
         let s = self.se;
         // 0 < s ≤ MAX: positive and finite, by two comparisons.
-        self.se = if s > F::zero() && s <= F::max_value() {
+        let se = if s > F::zero() && s <= F::max_value() {
             (s + se2 / s) * F::from_f64(0.5)
         } else {
             se2.root()
         };
-        if !certain {
+        self.se = se;
+        if self.seen < MIN_IV_SAMPLES {
             self.dither_scale = F::one();
             return;
         }
+        // β̂ times the declared sign (|β̂| when the sign is right): in the
+        // prior, β_min > 0, only with the declared sign.
+        let beta = zeta * om.sign_inv_t_rho;
+        let k2 = F::from_f64(ACCEPT_STANDARD_ERRORS * ACCEPT_STANDARD_ERRORS);
+        let certain = zeta * zeta > k2 * var && beta >= om.beta_min && beta <= om.beta_max;
         let slew = F::from_f64(SLEW);
-        self.zeta_f = self.zeta_f + slew * (self.zeta - self.zeta_f);
-        let target = beta + F::from_f64(2.0) * self.se;
+        let ucb = beta + F::from_f64(LAW_UCB) * se;
+        let target = if certain {
+            self.zeta_f = self.zeta_f + slew * (zeta - self.zeta_f);
+            // The dither follows the standard error: se/β < accuracy ⇔
+            // se < accuracy·β (no division).
+            let bound = om.beta_accuracy * beta;
+            let scale = if se < bound { se / bound } else { F::one() };
+            self.dither_scale = if self.seen >= om.exploration_samples {
+                scale * self.tail
+            } else {
+                scale
+            };
+            ucb
+        } else {
+            self.dither_scale = F::one();
+            // β_f towards the interval β̂ ± FILTER_BOUND·SE: up to its
+            // lower end (at most β_max), or down to its upper end while that
+            // is above β_min (a NaN bound fails the comparisons and leaves
+            // β_f). The law follows β_f up (below).
+            let beta_f = self.zeta_f * om.sign_inv_t_rho;
+            let half = F::from_f64(FILTER_BOUND) * se;
+            let lcb = beta - half;
+            let hcb = beta + half;
+            let to = if lcb > beta_f {
+                if lcb < om.beta_max {
+                    lcb
+                } else {
+                    om.beta_max
+                }
+            } else if hcb < beta_f && hcb > om.beta_min {
+                hcb
+            } else {
+                beta_f
+            };
+            self.zeta_f = self.zeta_f + slew * (to * om.sign_t_rho - self.zeta_f);
+            // The law's β not below β_f: with β_law ≥ β_f the law's
+            // quasi-static loop gain β/(β_law + β − β_f) is at most 1
+            // whatever β is (the filter's extended state absorbs
+            // (β − β_f)·u).
+            if ucb > beta_f {
+                ucb
+            } else {
+                beta_f
+            }
+        };
         // |β_law|·(1 ∓ SLEW), the sign folded into the factors.
         let (lo, hi) = (self.beta_law * om.slew_down, self.beta_law * om.slew_up);
         let next = if target < lo {
@@ -881,18 +971,6 @@ impl<F: Real, const N: usize> Observer<F, N> {
             self.beta_law = next;
             self.inv_beta_law = F::one() / next;
         }
-        // se/β < accuracy ⇔ se < accuracy·β (no division).
-        let bound = om.beta_accuracy * beta;
-        let scale = if self.se < bound {
-            self.se / bound
-        } else {
-            F::one()
-        };
-        self.dither_scale = if self.seen >= om.exploration_samples {
-            scale * self.tail
-        } else {
-            scale
-        };
     }
 
     /// The sensitivities ∂ẑ⁻(k+1)/∂ζ of the prediction through the filter,

@@ -135,7 +135,7 @@ pub fn run(cli: Cli) -> Result<()> {
         } => {
             let mut sensors: Vec<Sensor> = sigmas.into_iter().map(Sensor::Noise).collect();
             for a in &adc {
-                sensors.push(parse_adc(a)?);
+                sensors.push(Sensor::parse_adc(a).map_err(|e| anyhow!(e))?);
             }
             let scenarios = files
                 .iter()
@@ -196,22 +196,6 @@ fn read_controller(path: &Path) -> Result<DdflSpec> {
 
 fn load_study_scenario(path: &Path) -> Result<StudyScenario> {
     StudyScenario::from_file(path).map_err(|e| anyhow!(e))
-}
-
-/// `--adc BITS:LO:HI`.
-fn parse_adc(s: &str) -> Result<Sensor> {
-    let parts: Vec<&str> = s.split(':').collect();
-    let bad = || anyhow!("--adc {s}: expected BITS:LO:HI, e.g. 12:-5:5");
-    if parts.len() != 3 {
-        return Err(bad());
-    }
-    let bits: u32 = parts[0].parse().map_err(|_| bad())?;
-    let lo: f64 = parts[1].parse().map_err(|_| bad())?;
-    let hi: f64 = parts[2].parse().map_err(|_| bad())?;
-    if !(1..=31).contains(&bits) || !(lo < hi) {
-        return Err(bad());
-    }
-    Ok(Sensor::Adc { bits, lo, hi })
 }
 
 /// Runs a study with a progress bar, prints a table per scenario and writes

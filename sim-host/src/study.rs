@@ -99,6 +99,23 @@ impl Sensor {
         }
     }
 
+    /// An ADC from `BITS:LO:HI` (the CLI's `--adc`, e.g. `12:-5:5`): 1 to
+    /// 31 bits over [LO, HI], LO < HI.
+    pub fn parse_adc(s: &str) -> Result<Self, String> {
+        let bad = || format!("--adc {s}: expected BITS:LO:HI, e.g. 12:-5:5");
+        let parts: Vec<&str> = s.split(':').collect();
+        let [bits, lo, hi] = parts.as_slice() else {
+            return Err(bad());
+        };
+        let bits: u32 = bits.parse().map_err(|_| bad())?;
+        let lo: f64 = lo.parse().map_err(|_| bad())?;
+        let hi: f64 = hi.parse().map_err(|_| bad())?;
+        if !(1..=31).contains(&bits) || !(lo < hi) {
+            return Err(bad());
+        }
+        Ok(Self::Adc { bits, lo, hi })
+    }
+
     /// σ in the units of y for a plant of `y_scale` (0 for an ADC).
     pub fn sigma(self, y_scale: f64) -> f64 {
         match self {
