@@ -6,18 +6,17 @@
 //! puts it.
 //!
 //! Bounds, and why. The law divides by the upper confidence bound
-//! β_law = β̂ + 2·SE, so |β_law − β|/|β| carries 2·SE/|β| by design on top
-//! of β̂'s error; SE holds at its value at the end of the exploration time
-//! (the tail's 1 % dither brings little information, and the forgetting is
-//! scaled down with it), and that 2·SE is most of the 4–9 % measured here.
-//! The target for this metric, a 98th percentile ≤ 5 %, is missed
-//! by a little (median over the seeds 5.3 %: docs/robust-mode.md, "Hours");
-//! the test holds each seed's 98th percentile to 10 %, twice the target:
-//! the design meets it on every seed (4.3–8.9 %), and the estimator as it
-//! was before its forgetting followed the information (1 − λ not scaled by
-//! the dither's power) fails it on every seed (61–93 %; β̂ wandered by
-//! up to 18 %). β̂ at the end is held to the constant-β target of 3 % at
-//! σ = 1e-3 (0.5–2.4 % measured).
+//! β_law = β̂ + SE, so |β_law − β|/|β| carries SE/|β| by design on top of
+//! β̂'s error; SE holds near its value at the end of the exploration time
+//! (the tail's dither brings little information, and the forgetting is
+//! scaled down with it). The target for this metric is a 98th
+//! percentile ≤ 5 % (the median over the seeds: docs/robust-mode.md,
+//! "Hours"; 2.5 % measured, 1.9–5.4 % per seed). The test holds that
+//! median to the target and each seed's 98th percentile to 10 %, twice
+//! it: the estimator as it was before its forgetting followed the
+//! information (1 − λ not scaled by the dither's power) fails both on every
+//! seed (61–93 %; β̂ wandered by up to 18 %). β̂ at the end is held to the
+//! constant-β target of 3 % at σ = 1e-3 (0.2–2.2 % measured).
 use ddfl::sim::noise_study::case;
 use ddfl::sim::study::{Contender, Plan, Sensor};
 
@@ -50,4 +49,14 @@ fn over_an_hour_the_laws_beta_does_not_wander() {
         }
     }
     assert!(failed.is_empty(), "wandered or diverged: {failed:?}");
+    for who in [Contender::Robust, Contender::RobustF32] {
+        let mut p98: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.contender == who)
+            .map(|r| r.metrics.beta_tracking_p98)
+            .collect();
+        p98.sort_by(f64::total_cmp);
+        let median = p98[p98.len() / 2];
+        assert!(median <= 0.05, "{}: median p98 {median}", who.label());
+    }
 }
