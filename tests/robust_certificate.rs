@@ -157,7 +157,8 @@ fn a_refused_window_closes_the_loop_inside_the_prior_and_finds_beta() {
 }
 
 /// In robust mode `m` and `l` may be left out of the `[controller]` table:
-/// m = ρ + 1 and l = 2·(2ρ + 2) (documented rules); paper mode needs m.
+/// m = ρ + 1 (for ρ ≤ 2; 3ρ + 3 from ρ = 3) and l = 2·(2ρ + 2) (documented
+/// rules); paper mode needs m.
 #[test]
 fn robust_mode_chooses_m_and_l_when_left_out() {
     use ddfl::sim::scenario::Scenario;
@@ -179,6 +180,11 @@ beta_max = 20.0
 "#;
     let s = Scenario::from_toml(text).unwrap();
     assert_eq!(s.controller.m, 3);
+    // From ρ = 3 the hand-over's fit is over 3ρ + 3 samples.
+    let rule: Vec<usize> = (1..=4)
+        .map(ddfl::sim::controllers::robust_default_m)
+        .collect();
+    assert_eq!(rule, [2, 3, 12, 15]);
     let r = s.run_ddfl().unwrap();
     assert!(r.controller.contains("m=3, l=12"), "{}", r.controller);
     let paper = text.replace("mode = \"robust\"", "mode = \"paper\"");

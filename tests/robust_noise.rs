@@ -163,7 +163,7 @@ fn robust_mode_is_safe_with_20_percent_of_samples_missed() {
 /// The safety events over many seeds (README, "Beyond the study's 20
 /// seeds"): seeds 1–400 of every f64 cell and of the ADC in f32 hold no
 /// divergence and no wrong-sign law. Over seeds 1–1000 the measured counts
-/// are 0 except the ADC in f32 (2 of 1000, seeds 662 and 845; case 1 at
+/// are 0 except the ADC in f32 (1 of 1000, seed 845; case 1 at
 /// σ = 1e-2 lost seed 748 before issue 21), so this checks those seeds
 /// rather than bounding a rate; with the acceptance's slew at 5 % per sample (before) case 1 at
 /// σ = 1e-2 fails it at 16 of 400.

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 /// The family's plants that robust mode does not yet hold at every σ ≤
 /// 1e-2 in f64 and f32 (the robust-mode issue empties this list).
-const NOT_YET_COVERED: &[&str] = &["r2_micro_stage", "r4_two_masses"];
+const NOT_YET_COVERED: &[&str] = &["r2_micro_stage"];
 
 fn family() -> Vec<(String, PathBuf)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/family");
@@ -49,23 +49,13 @@ fn robust_mode_is_safe_on_every_covered_plant_of_the_family() {
         let covered = !NOT_YET_COVERED.contains(&c.scenario.as_str());
         let safe = c.diverged == 0 && c.wrong_sign == 0;
         eprintln!(
-            "{} {} {}: diverged {}/{}, wrong sign {}, band {:.3e}{}",
-            c.scenario,
-            c.contender.label(),
-            c.sensor.label(),
-            c.diverged,
-            c.seeds,
-            c.wrong_sign,
+            "{}, band {:.3e}{}",
+            c.safety(),
             c.band,
             if covered { "" } else { " (not yet covered)" }
         );
         if covered && !safe {
-            failed.push(format!(
-                "{} {} {}",
-                c.scenario,
-                c.contender.label(),
-                c.sensor.label()
-            ));
+            failed.push(c.safety());
         }
     }
     for name in NOT_YET_COVERED {

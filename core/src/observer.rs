@@ -115,8 +115,12 @@ const START_UCB: f64 = 2.0;
 const LAW_UCB: f64 = 1.0;
 
 /// The half-width, in standard errors, of the confidence interval around
-/// an unaccepted β̂ into which the filter's β_f is moved.
-const FILTER_BOUND: f64 = 2.0;
+/// an unaccepted β̂ into which the filter's β_f is moved. One SE, not two:
+/// a β_f held at β̂ − 2·SE is far below β while SE is a large share of β̂
+/// (the gate needs SE < β̂/4), and the (β − β_f)·u the filter's extended
+/// state absorbs then feeds back unstably (docs/decisions.md, "The
+/// hand-over's reconstruction window, and β_f within one standard error").
+const FILTER_BOUND: f64 = 1.0;
 
 /// The derived defaults' time scales, in closed-loop time constants 1/ω_c
 /// (ω_c = |K₀|^{1/ρ}): the exploration time and the IV's memory.

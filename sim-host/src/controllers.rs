@@ -138,11 +138,21 @@ struct ShapeKeys {
     m: Option<usize>,
 }
 
-/// Robust mode's reconstruction window when `m` is left out: m = ρ + 1, the
-/// shortest, whose delay is least (it only starts the filter; longer
-/// windows were worse: docs/decisions.md).
+/// Robust mode's reconstruction window when `m` is left out: the minimal
+/// ρ + 1 for ρ ≤ 2, 3ρ + 3 for ρ ≥ 3 (12 and 15; at most the core's 16,
+/// below the default l = 4ρ + 4). It only starts the filter at the
+/// hand-over. For ρ ≥ 3 the minimal window's α̂ carries
+/// σ·√C(2ρ, ρ)/T^ρ of noise (√70 for ρ = 4) into the first u's, which lost
+/// runs and made the start tens of times the ADRC's; a least-squares fit
+/// over 3ρ + 3 samples does not. For ρ ≤ 2 the longer fit changed no noisy
+/// result and its bias cost the noise-free band with missed samples
+/// (docs/decisions.md, "The hand-over's reconstruction window").
 pub fn robust_default_m(rho: usize) -> usize {
-    rho + 1
+    if rho <= 2 {
+        rho + 1
+    } else {
+        3 * rho + 3
+    }
 }
 
 impl<'de> serde::Deserialize<'de> for DdflSpec {
@@ -163,7 +173,7 @@ impl<'de> serde::Deserialize<'de> for DdflSpec {
             (None, ddfl_core::Mode::Robust) => robust_default_m(keys.rho),
             (None, _) => {
                 return Err(D::Error::custom(
-                    "controller.m: required in paper mode (robust mode chooses m = rho + 1)",
+                    "controller.m: required in paper mode (robust mode chooses m = rho + 1, or 3*rho + 3 from rho = 3)",
                 ))
             }
         };

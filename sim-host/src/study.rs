@@ -467,6 +467,22 @@ pub struct Cell {
     pub beta_off_5pct_last_t_median: f64,
 }
 
+impl Cell {
+    /// One line on the cell's safety events: "scenario contender sensor:
+    /// diverged d/seeds, wrong sign w" (the tests' messages).
+    pub fn safety(&self) -> String {
+        format!(
+            "{} {} {}: diverged {}/{}, wrong sign {}",
+            self.scenario,
+            self.contender.label(),
+            self.sensor.label(),
+            self.diverged,
+            self.seeds,
+            self.wrong_sign
+        )
+    }
+}
+
 /// The `p`-quantile (nearest rank) of `v`; NaN when empty.
 pub fn percentile(mut v: Vec<f64>, p: f64) -> f64 {
     if v.is_empty() {
