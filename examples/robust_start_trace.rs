@@ -7,10 +7,11 @@
 //! Every β is printed relative to the plant's β (the study's b0).
 //!
 //! `cargo run --release --example robust_start_trace -- FILE [--sigma S |
-//! --adc BITS:LO:HI] [--f32] [--seeds N] [--duration SECONDS] [--csv SEED] [--every K]` (σ in units
-//! of the file's `[study] y_scale`, 1e-2 by default; seeds 1..=N, 20 by
-//! default; 2 s by default; every K-th sample of the CSV).
-//! docs/decisions.md ("A safe start after a refused window") quotes it.
+//! --adc BITS:LO:HI] [--f32] [--seeds N] [--duration SECONDS] [--csv SEED]
+//! [--every K]` (σ in units of the file's `[study] y_scale`, 1e-2 by
+//! default; seeds 1..=N, 20 by default; 2 s by default; every K-th sample
+//! of the CSV). docs/decisions.md ("A safe start after a refused window",
+//! "The hand-over's reconstruction window") quotes it.
 use clap::Parser;
 use ddfl::sim::sampled_loop::Record;
 use ddfl::sim::study::{Contender, Sensor, StudyScenario};
