@@ -22,10 +22,7 @@ fn robust_mode_holds_the_rho_3_and_4_plants_of_the_family() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/family");
     let scenarios: Vec<StudyScenario> = ["r3_vdp", "r4_two_masses"]
         .iter()
-        .map(|n| {
-            let text = std::fs::read_to_string(dir.join(format!("{n}.toml"))).unwrap();
-            StudyScenario::from_toml(&text).unwrap()
-        })
+        .map(|n| StudyScenario::from_file(&dir.join(format!("{n}.toml"))).unwrap())
         .collect();
     let sensors = [1e-4, 1e-3, 1e-2].map(Sensor::Noise).to_vec();
     let plan = Plan {
@@ -36,7 +33,7 @@ fn robust_mode_holds_the_rho_3_and_4_plants_of_the_family() {
     assert_eq!(cells.len(), 2 * 3 * 2);
     let unsafe_cells: Vec<String> = cells
         .iter()
-        .filter(|c| c.diverged > 0 || c.wrong_sign > 0)
+        .filter(|c| !c.is_safe())
         .map(|c| c.safety())
         .collect();
     assert!(unsafe_cells.is_empty(), "unsafe cells: {unsafe_cells:?}");

@@ -47,14 +47,13 @@ fn robust_mode_is_safe_on_every_covered_plant_of_the_family() {
     let mut failed = Vec::new();
     for c in &cells {
         let covered = !NOT_YET_COVERED.contains(&c.scenario.as_str());
-        let safe = c.diverged == 0 && c.wrong_sign == 0;
         eprintln!(
             "{}, band {:.3e}{}",
             c.safety(),
             c.band,
             if covered { "" } else { " (not yet covered)" }
         );
-        if covered && !safe {
+        if covered && !c.is_safe() {
             failed.push(c.safety());
         }
     }

@@ -468,6 +468,12 @@ pub struct Cell {
 }
 
 impl Cell {
+    /// Issue 21's safety target in this cell: no run diverged and no run's
+    /// law ends on a β of the wrong sign.
+    pub fn is_safe(&self) -> bool {
+        self.diverged == 0 && self.wrong_sign == 0
+    }
+
     /// One line on the cell's safety events: "scenario contender sensor:
     /// diverged d/seeds, wrong sign w" (the tests' messages).
     pub fn safety(&self) -> String {

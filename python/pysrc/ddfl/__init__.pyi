@@ -17,8 +17,8 @@ class Controller:
     TOML ``[controller]`` table (``T``, ``gains``, ``l``, ``mode``,
     ``beta_sign``, ``beta_min``, ``beta_max``, ``excitation`` (a dict with
     ``kind``), ``u_min``, ``u_max``, ...), with the core's defaults. ``m``
-    may be left out in robust mode (m = rho + 1, or 3*rho + 3 from rho = 3). An unknown keyword raises
-    ``TypeError`` naming it; a bad value raises ``ValueError`` with the
+    may be left out in robust mode (m = rho + 1, or 3*rho + 3 from
+    rho = 3). An unknown keyword raises ``TypeError`` naming it; a bad value raises ``ValueError`` with the
     core's ``ConfigError`` text.
     """
 
