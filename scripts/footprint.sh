@@ -68,7 +68,7 @@ echo
 # `Shared`; fat LTO over that crate graph inlines differently).
 (cd ffi && RUSTFLAGS="-Z emit-stack-sizes" cargo +nightly build -q --release --target "$tgt" --target-dir "$work/ss" --lib --example firmware)
 steps=""
-for v in f32_r1 f32_r2 f32_r3 f64_r1 f64_r2 f64_r3; do steps="$steps ddfl_${v}_step ddfl_${v}_step_missed"; done
+for v in f32_r1 f32_r2 f32_r3 f32_r3_m12 f64_r1 f64_r2 f64_r3 f64_r3_m12; do steps="$steps ddfl_${v}_step ddfl_${v}_step_missed"; done
 analyse() { # label, staticlib, entry points...
     local label=$1 lib=$2; shift 2
     link "$lib" "$work/ss.elf" "$@"
@@ -151,7 +151,7 @@ for e in entries:
     fail = fail or (("f32_r1" in e or "f32_r2" in e or e == "TIM2") and cells[0] > 256)
     print(f"| `{e}` | " + " | ".join(f"{c} B" for c in cells) + " |")
 print()
-for entry in [e for e in entries if e in ("ddfl_f32_r2_step", "ddfl_f32_r3_step", "TIM2")]:
+for entry in [e for e in entries if e in ("ddfl_f32_r2_step", "ddfl_f32_r3_step", "ddfl_f32_r3_m12_step", "TIM2")]:
     for label, skip in (("worst case", ()), ("hand-over", NOT_HANDOVER), ("excitation + running", HANDOVER), ("running only", IDENT)):
         s, p = worst(entry, skip=skip)
         print(f"{entry}, {label}: {s} B = " + " -> ".join(p))

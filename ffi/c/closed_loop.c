@@ -38,6 +38,8 @@ static void layout(void) {
     CHECK(ddfl_f64_r1_size() <= sizeof(ddfl_f64_r1), "f64_r1 storage");
     CHECK(ddfl_f64_r2_size() <= sizeof(ddfl_f64_r2), "f64_r2 storage");
     CHECK(ddfl_f64_r3_size() <= sizeof(ddfl_f64_r3), "f64_r3 storage");
+    CHECK(ddfl_f32_r3_m12_size() <= sizeof(ddfl_f32_r3_m12), "f32_r3_m12 storage");
+    CHECK(ddfl_f64_r3_m12_size() <= sizeof(ddfl_f64_r3_m12), "f64_r3_m12 storage");
 }
 
 static void errors(void) {
@@ -200,11 +202,71 @@ static void closed_loop_f64_r1(void) {
     printf("f64_r1: beta_hat %.5f, x(6 s) %.2e\n", s.beta_hat, x);
 }
 
+/* x1' = x2, x2' = x3, x3' = -x1 + 0.5 x3 + 1.5 u (open-loop unstable: the
+ * linear part of the family's r3_vdp), 50 Euler substeps per sample. */
+static void plant3(double x[3], double u, double t) {
+    double h = t / 50.0;
+    for (int i = 0; i < 50; i++) {
+        double a = -x[0] + 0.5 * x[2] + 1.5 * u;
+        x[0] += h * x[1];
+        x[1] += h * x[2];
+        x[2] += h * a;
+    }
+}
+
+/* FNV-1a over the bits of every u: tests/c_abi.rs runs the same loop on
+ * ddfl-core's Controller<f32, 3, 4, 12> and compares. */
+static uint64_t fnv(uint64_t h, float u) {
+    uint32_t b;
+    memcpy(&b, &u, sizeof b);
+    for (int i = 0; i < 4; i++) {
+        h ^= (b >> (8 * i)) & 0xff;
+        h *= 0x100000001b3ull;
+    }
+    return h;
+}
+
+static void closed_loop_f32_r3_m12(void) {
+    /* Robust mode on rho = 3 with the m = 12 hand-over window (robust
+     * mode's default for rho = 3), T = 0.01, poles -2, -3, -4, the prior
+     * [0.15, 15] around beta = 1.5, 40 s noise-free. */
+    ddfl_config_f32 cfg;
+    ddfl_f32_config_default(&cfg, 0.01f);
+    cfg.gains[0] = -24.0f;
+    cfg.gains[1] = -26.0f;
+    cfg.gains[2] = -9.0f;
+    cfg.mode = 1;
+    cfg.beta_sign = 1;
+    cfg.beta_min = 0.15f;
+    cfg.beta_max = 15.0f;
+    static ddfl_f32_r3_m12 c;
+    CHECK(ddfl_f32_r3_m12_init(&c, &cfg) == DDFL_OK, "init f32_r3_m12");
+    double x[3] = {0.5, 0.0, 0.0};
+    uint64_t h = 0xcbf29ce484222325ull;
+    for (int k = 0; k < 4000; k++) {
+        float u;
+        CHECK(ddfl_f32_r3_m12_step(&c, (float)x[0], &u) == DDFL_OK && isfinite(u), "step %d", k);
+        h = fnv(h, u);
+        plant3(x, u, 0.01);
+    }
+    ddfl_status_f32 s;
+    ddfl_f32_r3_m12_status(&c, &s);
+    CHECK(s.phase == DDFL_PHASE_RUNNING, "f32_r3_m12: phase %d", s.phase);
+    /* Noise-free, the closed-loop estimate is exact to the discretization
+     * and f32 rounding: 1 % of beta (the family's r3_vdp at sigma = 0 ends
+     * within 0.1 %). */
+    CHECK(fabsf(s.beta_law - 1.5f) < 0.015f, "f32_r3_m12 beta_law %g", s.beta_law);
+    CHECK(fabs(x[0]) < 1e-3, "f32_r3_m12 regulates y: %g", x[0]);
+    printf("f32_r3_m12: beta_law %.5f, y(40 s) %.2e, u hash %016llx\n", s.beta_law, x[0],
+           (unsigned long long)h);
+}
+
 int main(void) {
     layout();
     errors();
     closed_loop_f32_r2();
     closed_loop_f64_r1();
+    closed_loop_f32_r3_m12();
     if (failures == 0) printf("ok\n");
     return failures == 0 ? 0 : 1;
 }

@@ -8,7 +8,9 @@
  * negative error code; the per-sample calls are bounded in time and never
  * fail once the storage is initialized.
  *
- * Variants: f32/f64 x rho = 1, 2, 3, with m = rho + 1; the number of
+ * Variants: f32/f64 x rho = 1, 2, 3, with m = rho + 1, and rho = 3 with
+ * m = 12 (ddfl_*_r3_m12: robust mode's hand-over window for rho = 3, the
+ * one to use in robust mode on a third-order plant); the number of
  * identification columns l is a configuration field (0: the default
  * 2 (2 rho + 2); the paper uses l = 8 at rho = 2). The configuration is the
  * C view of ddfl-core's Settings, field by field, with the same defaults.
@@ -122,8 +124,9 @@ int32_t ddfl_f64_config_default(ddfl_config_f64 *cfg, double sample_period);
 /* Controller storage and functions, one set per variant.
  * step and step_missed are bounded (no data-dependent loop, no allocation,
  * no panic) and safe to call from an interrupt. Worst-case stack on a
- * Cortex-M4F (thumbv7em-none-eabihf, release): 208 / 248 / 480 bytes for the
- * f32 rho = 1 / 2 / 3 variants (`bash scripts/footprint.sh`, rho = 1 and 2
+ * Cortex-M4F (thumbv7em-none-eabihf, release): 224 / 248 / 504 / 272 bytes
+ * for the f32 rho = 1 / 2 / 3 / 3 with m = 12 variants
+ * (`bash scripts/footprint.sh`, rho = 1 and 2
  * checked in CI against 256). The f64 variants use software double
  * precision there. */
 #define DDFL_VARIANT(NAME, F, CFG, STATUS, SIZE)                               \
@@ -144,6 +147,8 @@ int32_t ddfl_f64_config_default(ddfl_config_f64 *cfg, double sample_period);
 #define DDFL_F64_R1_SIZE 1144
 #define DDFL_F64_R2_SIZE 1552
 #define DDFL_F64_R3_SIZE 2080
+#define DDFL_F32_R3_M12_SIZE 1272
+#define DDFL_F64_R3_M12_SIZE 2480
 
 DDFL_VARIANT(ddfl_f32_r1, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R1_SIZE)
 DDFL_VARIANT(ddfl_f32_r2, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R2_SIZE)
@@ -151,6 +156,8 @@ DDFL_VARIANT(ddfl_f32_r3, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R3_S
 DDFL_VARIANT(ddfl_f64_r1, double, ddfl_config_f64, ddfl_status_f64, DDFL_F64_R1_SIZE)
 DDFL_VARIANT(ddfl_f64_r2, double, ddfl_config_f64, ddfl_status_f64, DDFL_F64_R2_SIZE)
 DDFL_VARIANT(ddfl_f64_r3, double, ddfl_config_f64, ddfl_status_f64, DDFL_F64_R3_SIZE)
+DDFL_VARIANT(ddfl_f32_r3_m12, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R3_M12_SIZE)
+DDFL_VARIANT(ddfl_f64_r3_m12, double, ddfl_config_f64, ddfl_status_f64, DDFL_F64_R3_M12_SIZE)
 
 /* Layout self-check: sizes and offsets of the structs above as Rust lays
  * them out (index order: config_f32 size, .seed, .max_excitation_samples,

@@ -733,6 +733,38 @@ variant!(
     ddfl_f64_r3_restart_excitation
 );
 
+variant!(
+    f32,
+    3,
+    4,
+    12,
+    DDFL_F32_R3_M12_SIZE = 1272,
+    ddfl_f32_r3_m12_size,
+    ddfl_f32_r3_m12_init,
+    ddfl_f32_r3_m12_step,
+    ddfl_f32_r3_m12_step_missed,
+    ddfl_f32_r3_m12_status,
+    ddfl_f32_r3_m12_reset,
+    ddfl_f32_r3_m12_set_gains,
+    ddfl_f32_r3_m12_set_reference,
+    ddfl_f32_r3_m12_restart_excitation
+);
+variant!(
+    f64,
+    3,
+    4,
+    12,
+    DDFL_F64_R3_M12_SIZE = 2480,
+    ddfl_f64_r3_m12_size,
+    ddfl_f64_r3_m12_init,
+    ddfl_f64_r3_m12_step,
+    ddfl_f64_r3_m12_step_missed,
+    ddfl_f64_r3_m12_status,
+    ddfl_f64_r3_m12_reset,
+    ddfl_f64_r3_m12_set_gains,
+    ddfl_f64_r3_m12_set_reference,
+    ddfl_f64_r3_m12_restart_excitation
+);
 /// Fills `*cfg` with the defaults for sample period `t` (gains zero).
 ///
 /// # Safety

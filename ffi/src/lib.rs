@@ -4,8 +4,9 @@
 //! caller provides the storage of each controller (`ddfl_f32_r2 ctl;` in a
 //! static or on the stack), and every function returns an error code.
 //!
-//! Variants: `f32`/`f64` × ρ ∈ {1, 2, 3}, with m = ρ + 1 (a subset of the
-//! core's shape table, checked at compile time); l is the config's `l`.
+//! Variants: `f32`/`f64` × ρ ∈ {1, 2, 3} with m = ρ + 1, and ρ = 3 with
+//! m = 12 (`*_r3_m12`, robust mode's default window for ρ = 3); a subset of
+//! the core's shape table, checked at compile time. l is the config's `l`.
 #![no_std]
 
 mod abi;

@@ -47,8 +47,10 @@ fn fnv(hash: &mut u64, bytes: &[u8]) {
 /// (the M7's double-precision FPU); l = 8 for the paper's shape, else the
 /// default 2·(2ρ + 2). Indices 0–5 are f32, 6–11 the same in f64; 12 and 13
 /// are the paper's shape in robust mode (sign declared, prior [0.2, 20],
-/// l left to robust mode), f32 and f64.
-pub const SHAPES: [&str; 14] = [
+/// l left to robust mode), f32 and f64; 14 and 15 robust mode at ρ = 3
+/// with its default hand-over window m = 12 (the C ABI's `*_r3_m12`
+/// variants), f32 and f64.
+pub const SHAPES: [&str; 16] = [
     "f32_r1_m2",
     "f32_r1_m4",
     "f32_r2_m3",
@@ -63,6 +65,8 @@ pub const SHAPES: [&str; 14] = [
     "f64_r3_m8",
     "f32_r2_m3_robust",
     "f64_r2_m3_robust",
+    "f32_r3_m12_robust",
+    "f64_r3_m12_robust",
 ];
 
 /// The paper's case 1 closed loop recorded on the host (the f64 paper
@@ -104,7 +108,9 @@ pub fn run_shape(
         10 => run_probe::<f64, 3, 4, 4>(None, false, stream, timed),
         11 => run_probe::<f64, 3, 4, 8>(None, false, stream, timed),
         12 => run_probe::<f32, 2, 3, 3>(None, true, stream, timed),
-        _ => run_probe::<f64, 2, 3, 3>(None, true, stream, timed),
+        13 => run_probe::<f64, 2, 3, 3>(None, true, stream, timed),
+        14 => run_probe::<f32, 3, 4, 12>(None, true, stream, timed),
+        _ => run_probe::<f64, 3, 4, 12>(None, true, stream, timed),
     }
 }
 
