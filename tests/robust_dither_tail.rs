@@ -1,7 +1,7 @@
 //! Robust mode's dither after the exploration time is sized by the noise
 //! (core/src/observer.rs, `NOISE_TAIL`): its amplitude d is such that its
-//! closed-loop effect on y at DC, |β|·d/|K₀|, is one σ̂ (σ̂ measured from
-//! the innovations at the end of the exploration time), times the factor
+//! closed-loop effect on y at DC, |β|·d/|K₀|, is half of σ̂ (σ̂ measured
+//! from the innovations at the end of the exploration time), times the factor
 //! min(1, SE/(0.5 %·β̂)) by which a β̂ more accurate than `beta_accuracy`
 //! shrinks it further.
 //!
@@ -9,16 +9,17 @@
 //! T = 0.02; exploration time 70/ω_c = 15.65 s) β̂'s standard error stays
 //! above 0.5 % at σ ≥ 1e-4, so the factor is 1 and, at 25 s, the ratio
 //! |β_law|·d/(|K₀|·σ̂) with the controller's own β_law and σ̂
-//! (`noise_level`) is 1 but for β_law's movement since the end of the
-//! exploration time (the gate's slew; measured 0.987–1.043 on seeds 1–5 at
-//! σ = 1e-4, 1e-3, 1e-2): asserted within [0.9, 1.1]. Against the true σ
-//! the ratio |β|·d/(|K₀|·σ) is σ̂/σ: σ̂ is the innovations' variance less the
-//! filter's prediction variance, and the innovations also carry what α's
-//! random walk does not predict, more so the smaller the noise (measured
-//! 1.8–2.9 at σ = 1e-4, 1.3–1.7 at 1e-3, 1.08–1.20 at 1e-2): asserted
-//! within [0.8, 4]. The former fixed tail, 1 % of the full amplitude 1,
-//! gives own ratios of about 4.7 and 0.1 at σ = 1e-4 and 1e-2, and true
-//! ratios 10 and 0.1: it fails both.
+//! (`noise_level`) is ½ but for β_law's movement since the end of the
+//! exploration time (the gate's slew; measured 0.49–0.52 on seeds 1–5 at
+//! σ = 1e-4, 1e-3, 1e-2): asserted within [0.45, 0.55]. Against the true σ
+//! the ratio |β|·d/(|K₀|·σ) is σ̂/(2σ): σ̂ is the innovations' variance less
+//! the filter's prediction variance, and the innovations also carry what
+//! α's random walk does not predict, more so the smaller the noise (σ̂/σ
+//! measured 1.8–2.9 at σ = 1e-4, 1.3–1.7 at 1e-3, 1.08–1.20 at 1e-2):
+//! asserted within [0.4, 2]. The former fixed tail, 1 % of the full
+//! amplitude 1, gives own ratios of about 4.7 and 0.1 at σ = 1e-4 and
+//! 1e-2, and true ratios 10 and 0.1: it fails both; the tail at one σ̂
+//! (before the change) fails the first (own ratios 0.99–1.04).
 //!
 //! Noise-free, the tail vanishes with σ̂ (at its floor, y_resolution²/12 =
 //! 0), so case 2, whose α depends on ξ alone, converges as the paper says
@@ -52,7 +53,7 @@ fn run(st: &StudyScenario, sigma: f64, seed: u64, seconds: f64) -> Vec<Record> {
 }
 
 #[test]
-fn the_tail_moves_y_by_one_noise_level() {
+fn the_tail_moves_y_by_half_the_noise_level() {
     let st = scenario("scenarios/noise_case1.toml");
     // The plant's β and |K₀| (noise_case1.toml).
     let (beta, k0) = (2.0, 20.0);
@@ -69,11 +70,11 @@ fn the_tail_moves_y_by_one_noise_level() {
                 "σ = {sigma:e}, seed {seed}: |β_law|·d/(|K₀|·σ̂) = {own:.4}, |β|·d/(|K₀|·σ) = {true_ratio:.3}"
             );
             assert!(
-                (0.9..=1.1).contains(&own),
+                (0.45..=0.55).contains(&own),
                 "σ = {sigma:e}, seed {seed}: {own:.4}"
             );
             assert!(
-                (0.8..=4.0).contains(&true_ratio),
+                (0.4..=2.0).contains(&true_ratio),
                 "σ = {sigma:e}, seed {seed}: {true_ratio:.3}"
             );
         }

@@ -860,7 +860,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
     /// ([`crate::Settings::dither_amplitude`]) while β̂ is not yet accurate,
     /// shrinking with its standard error, and after the exploration time
     /// the tail sized by the noise (its closed-loop effect on y at DC,
-    /// |β|·d/|K₀|, one σ̂). `None` in paper mode, before the closed loop
+    /// |β|·d/|K₀|, half of σ̂). `None` in paper mode, before the closed loop
     /// and without a dither.
     pub fn dither_amplitude(&self) -> Option<F> {
         match (&self.state.stage, self.config.dither) {

@@ -101,9 +101,13 @@ const TAIL: f64 = 0.01;
 /// its closed-loop effect on y at DC, |β|·d/|K₀| (ξ^(ρ) = K·ξ + β·d), is
 /// then NOISE_TAIL·σ̂. Unit-free: it follows the noise rather than u's
 /// units, so the dither's share of the band is the noise's on every plant,
-/// and noise-free the dither stops (the measurements: docs/decisions.md,
-/// "The dither's tail sized by the noise").
-const NOISE_TAIL: f64 = 1.0;
+/// and noise-free the dither stops. Half of σ̂ because σ̂, measured from
+/// the innovations, also carries what α's random walk does not predict
+/// (1.8–2.9·σ at σ = 1e-4 on the paper's plant, 1.1–1.2·σ at 1e-2), and
+/// the tail's β information buys little in steady state (the
+/// measurements: docs/decisions.md, "The dither's tail sized by the
+/// noise" and "The tail at half of σ̂").
+const NOISE_TAIL: f64 = 0.5;
 
 /// Standard errors by which β̂ must fix the declared sign to be accepted.
 pub(crate) const ACCEPT_STANDARD_ERRORS: f64 = 4.0;

@@ -188,7 +188,7 @@ pub struct Settings<F> {
     /// Robust mode: seconds of closed-loop operation with the full dither
     /// (`≥ 0`; counted up to 65,535 samples); afterwards the dither drops to
     /// its tail, sized by the noise measured there (its closed-loop effect
-    /// on y at DC one σ̂; at most the full amplitude), so that the
+    /// on y at DC half of σ̂; at most the full amplitude), so that the
     /// identification's excitation costs little in steady state and none
     /// noise-free. `None` (the default): 70 closed-loop time constants,
     /// 70/ω_c.
