@@ -624,14 +624,16 @@ pub fn table(cells: &[Cell], scenario: &str) -> String {
 /// view, e.g. with `--duration 3600`): medians over the seeds of the RMS
 /// ‖ξ‖, of the median 60-second-window maximum of ‖ξ‖, of the β tracking
 /// error (|β_law − β|/|β|: its median and its 98th percentile over the
-/// last half), and of the last time that error exceeded 5 %.
+/// last half), and of the last time that error exceeded 5 %; and the
+/// cell's chatter (as in [`table`]: over the last third), the price of each
+/// RMS.
 pub fn steady_state_table(cells: &[Cell]) -> String {
     let mut out = String::from(
-        "| scenario | contender | sensor | diverged | RMS ‖ξ‖ | 60 s max ‖ξ‖ | β tracking | β tracking p98 | last off by 5 % (s) |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| scenario | contender | sensor | diverged | RMS ‖ξ‖ | 60 s max ‖ξ‖ | chatter (last third) | β tracking | β tracking p98 | last off by 5 % (s) |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for c in cells {
         out.push_str(&format!(
-            "| {} | {} | {} | {}/{} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {}/{} | {} | {} | {} | {} | {} | {} |\n",
             c.scenario,
             c.contender.label(),
             c.sensor.label(),
@@ -639,6 +641,7 @@ pub fn steady_state_table(cells: &[Cell]) -> String {
             c.seeds,
             num(c.xi_rms_median),
             num(c.window_max_median),
+            num(c.chatter),
             pct(c.beta_tracking_median),
             pct(c.beta_tracking_p98_median),
             num(c.beta_off_5pct_last_t_median),
