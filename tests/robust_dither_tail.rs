@@ -99,3 +99,51 @@ fn noise_free_the_tail_vanishes_and_xi_goes_to_zero() {
         assert!(xi <= 1e-5, "seed {seed}: ‖ξ(30 s)‖ = {xi:.3e}");
     }
 }
+
+/// An exploration time longer than the sample counter (here 100 s at
+/// T = 1 ms: 100,000 samples, counted up to 65,534) ends once, at the
+/// counter's limit: σ̂ is measured there and then held (the Riccati
+/// recursion settles on it), rather than re-measured on every sample once
+/// the closed-loop sample count saturates. The plant: ξ₂' = 0.5 − 0.1·ξ₁ +
+/// 2u behind the hold, measured with ±1e-4 of uniform noise (a fixed
+/// xorshift sequence); checked 2,400 and 5,400 samples after the limit,
+/// where the noise level must be the same to the bit and the gain settled.
+#[test]
+fn an_exploration_time_past_the_counter_ends_once() {
+    use ddfl::core_ctl::{Controller, Mode, Settings, Sign};
+    let mut s = Settings::new(1e-3f64, &[-600.0, -50.0]);
+    s.mode = Mode::Robust;
+    s.beta_sign = Some(Sign::Positive);
+    s.beta_min = 0.2;
+    s.beta_max = Some(20.0);
+    s.exploration_time = Some(100.0);
+    let mut c = Controller::<f64, 2, 3, 3>::new(&s).expect("settings");
+    let (mut x, mut seed) = ([0.2f64, 0.0], 0x9E37_79B9_7F4A_7C15u64);
+    let mut levels = Vec::new();
+    for k in 0..71_000u32 {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        let v = ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e-4;
+        let u = c.step(x[0] + v).u;
+        let h = 1e-3 / 5.0;
+        for _ in 0..5 {
+            let a = 0.5 - 0.1 * x[0] + 2.0 * u;
+            x[0] += h * x[1];
+            x[1] += h * a;
+        }
+        if k == 68_000 || k == 70_999 {
+            levels.push((
+                c.noise_level().expect("σ̂"),
+                c.filter_gain().expect("gain").1,
+            ));
+        }
+    }
+    eprintln!("noise level and settled at +2,400 and +5,400: {levels:?}");
+    assert!(x[0].abs() < 0.01, "regulated: y = {}", x[0]);
+    assert_eq!(
+        levels[0].0, levels[1].0,
+        "σ̂ re-measured after the exploration time"
+    );
+    assert!(levels[1].1, "the gain has not settled");
+}

@@ -278,7 +278,10 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     /// |K₀|/a, a the dither's full amplitude (0 without a dither): the
     /// tail's relative amplitude per σ̂/|β_law| ([`NOISE_TAIL`]).
     pub(crate) tail_per_noise: F,
-    /// Closed-loop samples of full dither (the exploration time / T).
+    /// Closed-loop samples of full dither (the exploration time / T), at
+    /// most 65,534: one under the saturating sample count `seen`, which
+    /// passes through every value below its ceiling once, so the end of
+    /// the exploration time happens once.
     pub(crate) exploration_samples: u16,
     /// The prior on |β| and the declared sign (+1/−1).
     pub(crate) beta_min: F,
@@ -386,7 +389,7 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
                 let a = st.dither_level().to_f64();
                 F::from_f64(if a > 0.0 { k0 / a } else { 0.0 })
             },
-            exploration_samples: explore.clamp(0.0, 65_535.0) as u16,
+            exploration_samples: explore.clamp(0.0, 65_534.0) as u16,
             beta_min: st.beta_min,
             beta_max,
             beta_center: F::from_f64(libm::sqrt(st.beta_min.to_f64() * beta_max.to_f64())),

@@ -186,11 +186,11 @@ pub struct Settings<F> {
     #[cfg_attr(feature = "serde", serde(default = "default_beta_accuracy"))]
     pub beta_accuracy: F,
     /// Robust mode: seconds of closed-loop operation with the full dither
-    /// (`≥ 0`; counted up to 65,535 samples); afterwards the dither drops to
-    /// its tail, sized by the noise measured there (its closed-loop effect
-    /// on y at DC half of σ̂; at most the full amplitude), so that the
-    /// identification's excitation costs little in steady state and none
-    /// noise-free. `None` (the default): 70 closed-loop time constants,
+    /// (`≥ 0`; counted up to 65,534 samples, where a longer time ends:
+    /// 65.5 s at T = 1 ms); afterwards the dither drops to its tail, sized
+    /// by the noise measured there (its closed-loop effect on y at DC half
+    /// of σ̂; at most the full amplitude), so that the identification's
+    /// excitation costs little in steady state and none noise-free. `None` (the default): 70 closed-loop time constants,
     /// 70/ω_c.
     #[cfg_attr(feature = "serde", serde(default))]
     pub exploration_time: Option<F>,
