@@ -2,8 +2,9 @@
 # The core on an emulated Cortex-M4F (QEMU mps2-an386: the f32 controllers)
 # and Cortex-M7 (mps2-an500: the f64 controllers on its double-precision
 # FPU), thumbv7em-none-eabihf: instructions per step and phase for rho = 1..3
-# with m = rho + 1 and 2 rho + 2, on the exact discrete chain and on the
-# recorded case-1 outputs, with NaN, missed and out-of-range samples; the
+# with m = rho + 1 and 2 rho + 2 and for robust mode at rho = 2, 3, 4
+# (m = 3, 12, 15), on the exact discrete chain and on the recorded case-1
+# outputs, with NaN, missed and out-of-range samples; the
 # painted stack high-water; and whether every u and status is bit-identical
 # to the host's (an FNV-1a hash over all samples; harness/src/probe.rs is
 # the one source of all runs).

@@ -49,8 +49,9 @@ fn fnv(hash: &mut u64, bytes: &[u8]) {
 /// are the paper's shape in robust mode (sign declared, prior [0.2, 20],
 /// l left to robust mode), f32 and f64; 14 and 15 robust mode at ρ = 3
 /// with its default hand-over window m = 12 (the C ABI's `*_r3_m12`
-/// variants), f32 and f64.
-pub const SHAPES: [&str; 16] = [
+/// variants), f32 and f64; 16 and 17 robust mode at ρ = 4 with its default
+/// m = 15 (Rust only: the C ABI stops at ρ = 3), f32 and f64.
+pub const SHAPES: [&str; 18] = [
     "f32_r1_m2",
     "f32_r1_m4",
     "f32_r2_m3",
@@ -67,6 +68,8 @@ pub const SHAPES: [&str; 16] = [
     "f64_r2_m3_robust",
     "f32_r3_m12_robust",
     "f64_r3_m12_robust",
+    "f32_r4_m15_robust",
+    "f64_r4_m15_robust",
 ];
 
 /// The paper's case 1 closed loop recorded on the host (the f64 paper
@@ -110,7 +113,9 @@ pub fn run_shape(
         12 => run_probe::<f32, 2, 3, 3>(None, true, stream, timed),
         13 => run_probe::<f64, 2, 3, 3>(None, true, stream, timed),
         14 => run_probe::<f32, 3, 4, 12>(None, true, stream, timed),
-        _ => run_probe::<f64, 3, 4, 12>(None, true, stream, timed),
+        15 => run_probe::<f64, 3, 4, 12>(None, true, stream, timed),
+        16 => run_probe::<f32, 4, 5, 15>(None, true, stream, timed),
+        _ => run_probe::<f64, 4, 5, 15>(None, true, stream, timed),
     }
 }
 
