@@ -18,6 +18,8 @@ static int failures = 0;
     } while (0)
 
 static void layout(void) {
+    CHECK(ddfl_abi_version() == DDFL_ABI_VERSION, "ABI version: library %u, header %u",
+          (unsigned)ddfl_abi_version(), (unsigned)DDFL_ABI_VERSION);
     const size_t c[24] = {
         sizeof(ddfl_config_f32), offsetof(ddfl_config_f32, seed), offsetof(ddfl_config_f32, max_excitation_samples),
         offsetof(ddfl_config_f32, l), offsetof(ddfl_config_f32, rank_tolerance), offsetof(ddfl_config_f32, beta_max),

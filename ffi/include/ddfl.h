@@ -31,6 +31,14 @@
 extern "C" {
 #endif
 
+/* The ABI this header describes: a struct's layout, a function's signature
+ * or meaning, or an error code changes only with a new number. A program
+ * checks it once against the library it links:
+ * `ddfl_abi_version() == DDFL_ABI_VERSION` (the struct layouts can be
+ * checked field by field with ddfl_abi_layout, below). */
+#define DDFL_ABI_VERSION 1
+uint32_t ddfl_abi_version(void);
+
 /* Error codes. */
 #define DDFL_OK 0
 #define DDFL_E_NULL (-1)            /* a pointer argument was NULL */

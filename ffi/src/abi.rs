@@ -6,6 +6,18 @@ use ddfl_core::{
     Reference, Refusal, SampleFault, Settings, Sign,
 };
 
+/// The ABI of `include/ddfl.h` (its `DDFL_ABI_VERSION`): a struct's
+/// layout, a function's signature or meaning, or an error code changes only
+/// with a new number.
+pub const DDFL_ABI_VERSION: u32 = 1;
+
+/// [`DDFL_ABI_VERSION`], for a C program to check against the header it
+/// was compiled with.
+#[no_mangle]
+pub extern "C" fn ddfl_abi_version() -> u32 {
+    DDFL_ABI_VERSION
+}
+
 /// Success.
 pub const DDFL_OK: i32 = 0;
 /// A pointer argument was NULL.
