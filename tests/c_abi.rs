@@ -4,8 +4,8 @@
 //! with `--gc-sections` — and runs it: struct layouts against Rust's, error
 //! codes, closed loops (f32 ρ = 2 with a NaN fault, gain and reference swaps
 //! and a bit-identical reset; f64 ρ = 1; robust mode through the ρ = 3,
-//! m = 12 variant, which the second test compares with ddfl-core bit for
-//! bit). The staticlib is found where cargo says its target directory is
+//! m = 12 variant, whose every u is compared with ddfl-core's, bit for
+//! bit, for both link lines). The staticlib is found where cargo says its target directory is
 //! (`CARGO_TARGET_DIR` is honoured).
 mod common;
 use std::path::Path;
@@ -14,22 +14,31 @@ use std::path::Path;
 fn c_program_runs_a_closed_loop_through_the_abi() {
     let lib = common::ffi_staticlib();
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("ffi/c/closed_loop.c");
+    let core = core_rho3_m12_hash();
     // The README's link line, gcc main.c libddfl_ffi.a -lm, and with
     // --gc-sections.
     for extra in [&[][..], &["-Wl,--gc-sections"][..]] {
         let dir = common::tmp_dir(&format!("c-abi-{}", extra.len()));
         let copy = dir.join("closed_loop.c");
         std::fs::copy(&src, &copy).unwrap();
-        eprintln!("{extra:?}: {}", common::run_c_program(&copy, &lib, extra));
+        let out = common::run_c_program(&copy, &lib, extra);
+        eprintln!("{extra:?}: {out}");
+        let line = out
+            .lines()
+            .find(|l| l.starts_with("f32_r3_m12:"))
+            .expect("the C program reports the rho = 3, m = 12 loop");
+        assert!(
+            line.ends_with(&format!("u hash {core:016x}")),
+            "the C variant differs from Controller<f32, 3, 4, 12> ({extra:?}): {line} (core: {core:016x})"
+        );
     }
 }
 
 /// The C program's ρ = 3, m = 12 robust loop (`closed_loop_f32_r3_m12` in
 /// `ffi/c/closed_loop.c`) run on ddfl-core's `Controller<f32, 3, 4, 12>`:
-/// the same plant, substeps and hash, so the variant is that shape and
-/// mode, bit for bit, behind the C ABI.
-#[test]
-fn c_rho3_m12_variant_is_the_core_controller_bit_for_bit() {
+/// the same plant, substeps and FNV-1a hash over the bits of every u, so
+/// that the C variant is that shape and mode, bit for bit.
+fn core_rho3_m12_hash() -> u64 {
     use ddfl::core_ctl::{Controller, Mode, Settings, Sign};
     let mut s = Settings::new(0.01f32, &[-24.0, -26.0, -9.0]);
     s.mode = Mode::Robust;
@@ -53,18 +62,5 @@ fn c_rho3_m12_variant_is_the_core_controller_bit_for_bit() {
             x[2] += dt * a;
         }
     }
-    let lib = common::ffi_staticlib();
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("ffi/c/closed_loop.c");
-    let dir = common::tmp_dir("c-abi-r3m12");
-    let copy = dir.join("closed_loop.c");
-    std::fs::copy(&src, &copy).unwrap();
-    let out = common::run_c_program(&copy, &lib, &[]);
-    let line = out
-        .lines()
-        .find(|l| l.starts_with("f32_r3_m12:"))
-        .expect("the C program reports the rho = 3, m = 12 loop");
-    assert!(
-        line.ends_with(&format!("u hash {h:016x}")),
-        "the C variant differs from Controller<f32, 3, 4, 12>: {line} (core: {h:016x})"
-    );
+    h
 }

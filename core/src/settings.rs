@@ -190,8 +190,8 @@ pub struct Settings<F> {
     /// 65.5 s at T = 1 ms); afterwards the dither drops to its tail, sized
     /// by the noise measured there (its closed-loop effect on y at DC half
     /// of σ̂; at most the full amplitude), so that the identification's
-    /// excitation costs little in steady state and none noise-free. `None` (the default): 70 closed-loop time constants,
-    /// 70/ω_c.
+    /// excitation costs little in steady state and none noise-free. `None`
+    /// (the default): 70 closed-loop time constants, 70/ω_c.
     #[cfg_attr(feature = "serde", serde(default))]
     pub exploration_time: Option<F>,
     /// Robust mode: samples per dither bit (its spectrum: ≥ 1; longer

@@ -44,6 +44,16 @@ static void layout(void) {
     CHECK(ddfl_f64_r3_m12_size() <= sizeof(ddfl_f64_r3_m12), "f64_r3_m12 storage");
 }
 
+/* x1' = x2, x2' = -sin(x1) + 0.5 + 2 u, integrated by 50 Euler substeps. */
+static void plant2(double x[2], double u, double t) {
+    double h = t / 50.0;
+    for (int i = 0; i < 50; i++) {
+        double a = -sin(x[0]) + 0.5 + 2.0 * u;
+        x[0] += h * x[1];
+        x[1] += h * a;
+    }
+}
+
 static void errors(void) {
     ddfl_config_f32 cfg;
     ddfl_f32_r2 c;
@@ -104,12 +114,7 @@ static void errors(void) {
     double x[2] = {0.5, 0.0};
     for (int k = 0; k < 1500; k++) {
         ddfl_f32_r2_step(&c, (float)x[0], &ur);
-        double h = 0.02 / 50.0;
-        for (int i = 0; i < 50; i++) {
-            double a = -sin(x[0]) + 0.5 + 2.0 * ur;
-            x[0] += h * x[1];
-            x[1] += h * a;
-        }
+        plant2(x, ur, 0.02);
     }
     ddfl_status_f32 st;
     CHECK(ddfl_f32_r2_status(&c, &st) == DDFL_OK, "robust status");
@@ -117,16 +122,6 @@ static void errors(void) {
     CHECK(st.beta_law > 1.9f && st.beta_law < 2.3f, "robust beta_law %g", st.beta_law);
     CHECK(st.noise_level == st.noise_level, "robust noise level %g", st.noise_level);
     CHECK(fabs(x[0]) < 0.05, "robust regulates y: %g", x[0]);
-}
-
-/* x1' = x2, x2' = -sin(x1) + 0.5 + 2 u, integrated by 50 Euler substeps. */
-static void plant2(double x[2], double u, double t) {
-    double h = t / 50.0;
-    for (int i = 0; i < 50; i++) {
-        double a = -sin(x[0]) + 0.5 + 2.0 * u;
-        x[0] += h * x[1];
-        x[1] += h * a;
-    }
 }
 
 static float run_f32_r2(ddfl_f32_r2 *c, float *us, int n, float ref) {
