@@ -7,7 +7,8 @@ mod common;
 use common::ExactPlant;
 use ddfl::core_ctl::internals::Model;
 use ddfl::core_ctl::{ControllerR2M3, Gains, Phase, Settings, Shared};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::Barrier;
 
 type Paper = ControllerR2M3<f64>;
 
@@ -46,22 +47,38 @@ fn gains_swap_between_samples_without_a_bump() {
     assert!(shared.with(|c| c.beta_hat()).flatten().is_some());
 }
 
+/// The "interrupt" thread steps at least `STEPS` samples and keeps stepping
+/// until the "main loop" thread has swapped the gains `SWAPS` times, so the
+/// two threads overlap by construction whatever the scheduler does (a test
+/// that only counted the swaps made before the stepping ended failed on a
+/// loaded CI machine, where the 20,000 steps could finish before the main
+/// loop's first swap). Both gains keep the loop stable, so the extra steps
+/// change nothing the assertions look at.
 #[test]
 fn interrupt_and_main_loop_threads() {
+    const STEPS: u32 = 20_000;
+    const SWAPS: u32 = 1_000;
     static SHARED: Shared<f64, 2, 3, 3> = Shared::new();
     static DONE: AtomicBool = AtomicBool::new(false);
+    static SWAPPED: AtomicU32 = AtomicU32::new(0);
     SHARED.install(Paper::new(&paper()).unwrap());
-    let isr = std::thread::spawn(|| {
+    let start = std::sync::Arc::new(Barrier::new(2));
+    let isr_start = start.clone();
+    let isr = std::thread::spawn(move || {
         let model = Model::<f64, 2, 3, 3>::new(0.02).unwrap();
         let mut p = ExactPlant::<3>::new(&model, [0.5, -0.3, 1.3], 2.0);
-        for _ in 0..20_000 {
+        isr_start.wait();
+        let mut steps = 0u32;
+        while steps < STEPS || SWAPPED.load(Ordering::SeqCst) < SWAPS {
             let out = SHARED.step(p.y()).unwrap();
             assert!(out.u.is_finite());
             p.advance(out.u);
+            steps += 1;
         }
         DONE.store(true, Ordering::SeqCst);
-        p.y()
+        (p.y(), steps)
     });
+    start.wait();
     let mut swaps = 0u32;
     while !DONE.load(Ordering::SeqCst) {
         let (_phase, _diag) = SHARED.status().unwrap();
@@ -72,8 +89,12 @@ fn interrupt_and_main_loop_threads() {
         };
         assert_eq!(SHARED.set_gains(Gains(k)), Some(Ok(())));
         swaps += 1;
+        SWAPPED.store(swaps, Ordering::SeqCst);
     }
-    let y = isr.join().unwrap();
-    assert!(swaps > 0);
+    let (y, steps) = isr.join().unwrap();
+    assert!(
+        steps >= STEPS && swaps >= SWAPS,
+        "{steps} steps, {swaps} swaps"
+    );
     assert!(y.abs() < 1e-6, "closed loop settled: y = {y}");
 }
