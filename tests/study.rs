@@ -1,7 +1,7 @@
 //! `ddfl study`: the family of plants in `scenarios/family/` under robust
 //! mode (the safety of every plant it covers), the same numbers as the
-//! reproduction's noise study, clear errors before any run, and memory
-//! bounded by the scenario's length.
+//! reproduction's noise study, the exact-FL reference, clear errors before
+//! any run, and memory bounded by the scenario's length.
 //!
 //! Statistical model of the family check: each seed is an independent draw
 //! of the excitation, the dither and the noise, and a run's safety (it
@@ -66,6 +66,60 @@ fn robust_mode_is_safe_on_every_covered_plant_of_the_family() {
     assert!(failed.is_empty(), "unsafe cells: {failed:?}");
 }
 
+/// The exact-FL reference (`exact_fl`) on the 1 kHz motor, whose α the
+/// law cancels exactly: the noise does not reach it (the same metrics at
+/// every σ and seed), and its start is the closed
+/// loop ξ̈ = K·ξ's. From ξ(0) = (x₀, 0) with K's poles λ₁ = −20, λ₂ = −30
+/// that loop is x(t) = x₀·(λ₂·e^{λ₁t} − λ₁·e^{λ₂t})/(λ₂ − λ₁); the
+/// sampled loop holds u over each T = 1 ms, a lag of T/2 on a response of
+/// rate ω_c = √600 ≈ 24.5 rad/s, so its peak of ‖ξ‖ differs by O(ω_c·T)
+/// ≈ 2.4 % relative: allowed 2·ω_c·T (a wrong gain or a lost cancellation
+/// moves it by more: with α not cancelled, the peak is 13 % smaller).
+#[test]
+fn the_exact_fl_reference_is_the_closed_loop_of_k() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sc = StudyScenario::from_file(&root.join("scenarios/family/r2_motor_1khz.toml")).unwrap();
+    assert!(sc.contenders(&[], true).contains(&Contender::ExactFl));
+    assert!(!sc.contenders(&[], false).contains(&Contender::ExactFl));
+    let runs: Vec<_> = [
+        (Sensor::Noise(0.0), 1),
+        (Sensor::Noise(1e-2), 1),
+        (Sensor::Noise(1e-2), 7),
+    ]
+    .iter()
+    .map(|&(sensor, seed)| {
+        sc.run(Contender::ExactFl, sensor, seed, Some(10.0))
+            .unwrap()
+    })
+    .collect();
+    for m in &runs[1..] {
+        assert_eq!(
+            m.xi_norm_max_first_10s.to_bits(),
+            runs[0].xi_norm_max_first_10s.to_bits()
+        );
+        assert_eq!(
+            m.xi_norm_max_last_third.to_bits(),
+            runs[0].xi_norm_max_last_third.to_bits()
+        );
+    }
+    let (x0, l1, l2) = (0.2_f64, -20.0_f64, -30.0_f64);
+    let peak = (0..200_000)
+        .map(|i| {
+            let t = i as f64 * 1e-6;
+            let x = x0 * (l2 * (l1 * t).exp() - l1 * (l2 * t).exp()) / (l2 - l1);
+            let v = x0 * l1 * l2 * ((l1 * t).exp() - (l2 * t).exp()) / (l2 - l1);
+            x.hypot(v)
+        })
+        .fold(0.0, f64::max);
+    let rel = (runs[0].xi_norm_max_first_10s - peak).abs() / peak;
+    let allowed = 2.0 * 600f64.sqrt() * 1e-3;
+    assert!(
+        rel <= allowed,
+        "start peak {} against {peak}: {rel:.4} > {allowed:.4}",
+        runs[0].xi_norm_max_first_10s
+    );
+}
+
 /// `ddfl study` on the noise study's files gives the reproduction's numbers
 /// (the same code, the same seeds): every row of study.csv equals the
 /// corresponding run of `noise_study::rows`.
@@ -93,7 +147,16 @@ fn ddfl_study_gives_the_reproductions_noise_study() {
     let header = rd.headers().unwrap().clone();
     let col = |n: &str| header.iter().position(|h| h == n).unwrap();
     let rows = ddfl::sim::noise_study::rows(2);
-    let csv_rows: Vec<csv::StringRecord> = rd.records().map(Result::unwrap).collect();
+    // `ddfl study` adds the exact-FL reference, which the reproduction's
+    // noise study leaves out (its summary.json keeps its contenders).
+    let (exact, csv_rows): (Vec<csv::StringRecord>, Vec<csv::StringRecord>) = rd
+        .records()
+        .map(Result::unwrap)
+        .partition(|r| &r[col("contender")] == "exact_fl");
+    assert_eq!(
+        exact.len(),
+        2 * 2 * (ddfl::sim::noise_study::SIGMAS.len() + 1)
+    );
     assert_eq!(csv_rows.len(), rows.len());
     for (rec, r) in csv_rows.iter().zip(&rows) {
         assert_eq!(&rec[col("scenario")], r.scenario);

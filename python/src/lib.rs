@@ -512,8 +512,8 @@ fn simulate<'py>(py: Python<'py>, scenario: &Bound<'py, PyAny>) -> PyResult<Boun
     Ok(out)
 }
 
-/// The noise study (`ddfl study`) on scenarios; returns its rows as a list
-/// of dicts (study.csv's columns).
+/// The noise study (`ddfl study`, the exact-FL reference included) on
+/// scenarios; returns its rows as a list of dicts (study.csv's columns).
 #[pyfunction]
 #[pyo3(signature = (scenarios, sigmas=vec![0.0, 1e-4, 1e-3, 1e-2], seeds=20, duration=None, adrc_omegas=vec![10.0, 20.0, 50.0, 100.0]))]
 fn study<'py>(
@@ -533,6 +533,8 @@ fn study<'py>(
     let mut plan = Plan::new(list, sigmas.into_iter().map(Sensor::Noise).collect(), seeds);
     plan.adrc_omegas = adrc_omegas;
     plan.duration = duration;
+    // As `ddfl study`: with the exact-FL reference where the plant gives α and β.
+    plan.exact_fl = true;
     let rows = py
         .allow_threads(|| plan.run(&|| {}))
         .map_err(PyValueError::new_err)?;

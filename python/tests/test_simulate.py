@@ -39,6 +39,6 @@ def test_a_dict_is_a_scenario(repo):
 
 def test_study_returns_the_rows(repo):
     rows = ddfl.study([str(repo / "scenarios/noise_case2.toml")], sigmas=[1e-3], seeds=2, duration=5.0)
-    assert {r["contender"] for r in rows} >= {"robust", "adrc_b0_w10"}
+    assert {r["contender"] for r in rows} >= {"robust", "adrc_b0_w10", "exact_fl"}
     assert all(r["seed"] in (1, 2) for r in rows)
     assert all("beta_tracking_error" in r for r in rows)

@@ -144,6 +144,7 @@ pub fn run(cli: Cli) -> Result<()> {
             let plan = Plan {
                 adrc_omegas,
                 duration,
+                exact_fl: true,
                 ..Plan::new(scenarios, sensors, seeds)
             };
             run_study(&plan, &cli.out)

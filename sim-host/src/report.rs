@@ -689,6 +689,7 @@ fn contender_color(c: crate::study::Contender) -> RGBColor {
         AdrcB0 { omega_o } if omega_o <= 20.0 => RED_,
         AdrcB0 { omega_o } if omega_o <= 50.0 => PURPLE_,
         AdrcB0 { .. } => RGBColor(140, 86, 75),
+        ExactFl => RGBColor(64, 64, 64),
     }
 }
 

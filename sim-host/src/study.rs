@@ -13,14 +13,20 @@
 //!   leaves m and l to robust mode's defaults; a file in robust mode keeps
 //!   its own;
 //! - `adrc_b0_w<ω_o>`: ADRC given b0 = `[baselines] adrc_b0`, or else the
-//!   plant's β at the initial state, with the file's gains, at each ω_o.
+//!   plant's β at the initial state, with the file's gains, at each ω_o;
+//! - `exact_fl`: exact feedback linearization with the file's gains and
+//!   the true ξ, α and β (the [`Oracle`] baseline), when the plant gives α
+//!   and β and the plan asks for it (`ddfl study` does; the reproduction's
+//!   noise study does not). It reads the true state, so the noise does not
+//!   reach it: it is the reference for what the file's K does exactly —
+//!   its start, and its noise-free band — not a contender at σ > 0.
 //!
 //! **Runs.** Seed s drives the excitation and dither (`seed = s`) and the
 //! noise (`noise_seed = s`). A sensor is white noise of σ × `[study]
 //! y_scale` (in the units of y), or an ADC (bits over a range). The file's
 //! `[simulation]` is kept otherwise; its `[baselines]` are not run.
 
-use crate::baselines::Adrc;
+use crate::baselines::{Adrc, Oracle};
 use crate::controllers::{robust_default_m, DdflSpec, Scalar};
 use crate::metrics::{median_nonfinite_as_inf, median_skipping_nonfinite, Metrics};
 use crate::sampled_loop::Quantization;
@@ -46,6 +52,8 @@ pub enum Contender {
         /// ω_o (rad/s).
         omega_o: f64,
     },
+    /// Exact feedback linearization on the true state (the reference).
+    ExactFl,
 }
 
 impl Serialize for Contender {
@@ -63,12 +71,13 @@ impl Contender {
             Self::Robust => "robust".into(),
             Self::RobustF32 => "robust_f32".into(),
             Self::AdrcB0 { omega_o } => format!("adrc_b0_w{omega_o}"),
+            Self::ExactFl => "exact_fl".into(),
         }
     }
 
     /// Whether this is ddfl (paper or robust mode).
     pub fn is_ddfl(self) -> bool {
-        !matches!(self, Self::AdrcB0 { .. })
+        matches!(self, Self::Paper | Self::Robust | Self::RobustF32)
     }
 }
 
@@ -136,6 +145,8 @@ pub struct StudyScenario {
     pub robust: DdflSpec,
     /// The b0 the ADRC contenders are given.
     pub b0: f64,
+    /// Whether the plant gives α and β (the exact-FL reference can run).
+    pub has_truth: bool,
 }
 
 impl StudyScenario {
@@ -195,22 +206,28 @@ impl StudyScenario {
                     .into(),
             );
         }
+        let has_truth = scenario.plant.build()?.0.has_truth();
         Ok(Self {
             scenario,
             paper,
             robust,
             b0,
+            has_truth,
         })
     }
 
-    /// The contenders of this scenario, in table order.
-    pub fn contenders(&self, omegas: &[f64]) -> Vec<Contender> {
+    /// The contenders of this scenario, in table order (`exact_fl`: with
+    /// the exact-FL reference, when the plant gives α and β).
+    pub fn contenders(&self, omegas: &[f64], exact_fl: bool) -> Vec<Contender> {
         let mut v = Vec::new();
         if self.paper.is_some() {
             v.push(Contender::Paper);
         }
         v.extend([Contender::Robust, Contender::RobustF32]);
         v.extend(omegas.iter().map(|&omega_o| Contender::AdrcB0 { omega_o }));
+        if exact_fl && self.has_truth {
+            v.push(Contender::ExactFl);
+        }
         v
     }
 
@@ -276,6 +293,7 @@ impl StudyScenario {
                 omega_o,
                 self.b0,
             )),
+            Contender::ExactFl => Box::new(Oracle::new(s.controller.gains())),
             _ => s.controller.build()?,
         };
         s.run_streaming(ctl.as_mut(), sink).map(|(_, m)| m)
@@ -297,6 +315,10 @@ pub struct Plan {
     pub duration: Option<f64>,
     /// Only these contenders (empty: all of each scenario's).
     pub only: Vec<Contender>,
+    /// Whether the exact-FL reference runs (`Contender::ExactFl`; off in
+    /// [`Plan::new`], so that the reproduction's noise study and its
+    /// summary.json keep their contenders).
+    pub exact_fl: bool,
 }
 
 impl Plan {
@@ -310,6 +332,7 @@ impl Plan {
             adrc_omegas: ADRC_OMEGAS.to_vec(),
             duration: None,
             only: Vec::new(),
+            exact_fl: false,
         }
     }
 }
@@ -346,7 +369,8 @@ impl Plan {
                     }
                 }
             }
-            let all = sc.contenders(&omegas);
+            let exact = self.exact_fl || self.only.contains(&Contender::ExactFl);
+            let all = sc.contenders(&omegas, exact);
             let chosen = all
                 .into_iter()
                 .filter(|c| self.only.is_empty() || self.only.contains(c));
@@ -449,7 +473,7 @@ pub struct Cell {
     /// The largest of those errors.
     pub beta_error_max: f64,
     /// Median of the runs' β tracking error (median over the last half of
-    /// |β_law − β|/|β|; diverged: ∞).
+    /// |β_law − β|/|β|; diverged: ∞; NaN for the exact-FL reference).
     pub beta_tracking_median: f64,
     /// Median of the runs' 98th percentile of that error.
     pub beta_tracking_p98_median: f64,
@@ -536,8 +560,18 @@ pub fn cell(runs: &[&Row]) -> Cell {
         },
         beta_error_p95: percentile(errs.clone(), 0.95),
         beta_error_max: errs.iter().copied().fold(f64::NAN, f64::max),
-        beta_tracking_median: state(|m| m.beta_tracking_error),
-        beta_tracking_p98_median: state(|m| m.beta_tracking_p98),
+        // The exact-FL reference divides by the plant's own β (its runs
+        // report no law's β): nothing to track (here and below).
+        beta_tracking_median: if who == Contender::ExactFl {
+            f64::NAN
+        } else {
+            state(|m| m.beta_tracking_error)
+        },
+        beta_tracking_p98_median: if who == Contender::ExactFl {
+            f64::NAN
+        } else {
+            state(|m| m.beta_tracking_p98)
+        },
         start_peak_median: median_nonfinite_as_inf(start.clone()),
         start_peak_max: start.iter().copied().fold(0.0, |a, b| {
             if b.is_nan() {
@@ -548,9 +582,11 @@ pub fn cell(runs: &[&Row]) -> Cell {
         }),
         xi_rms_median: state(|m| m.xi_rms_last_half),
         window_max_median: state(|m| m.xi_window_max_median_last_half),
-        beta_off_5pct_last_t_median: median_skipping_nonfinite(
-            ms.iter().map(|m| m.beta_off_5pct_last_t).collect(),
-        ),
+        beta_off_5pct_last_t_median: if who == Contender::ExactFl {
+            f64::NAN
+        } else {
+            median_skipping_nonfinite(ms.iter().map(|m| m.beta_off_5pct_last_t).collect())
+        },
     }
 }
 
@@ -680,14 +716,25 @@ pub fn band_target(best_adrc: f64, c: &Cell) -> f64 {
 /// is dominated by them); robust mode's β tracking; and its start peak
 /// (max ‖ξ‖ over the first 10 s: the median and the worst seed) over the
 /// smallest among the ADRC tunings that lost no run (issue 21's start
-/// target: ≤ 2 and ≤ 3). Markdown.
+/// target: ≤ 2 and ≤ 3), and over the exact-FL reference's when it ran
+/// (the column only when some cell has it; `–` in a scenario without it);
+/// under the table, how many cells meet the target and
+/// how many are within 2× / 3× of exact feedback linearization's start.
+/// Markdown.
 pub fn comparison(cells: &[Cell]) -> String {
+    let has_exact = cells.iter().any(|c| c.contender == Contender::ExactFl);
     let mut out = String::from(
-        "| scenario | σ | robust: diverged | band | chatter | best ADRC (ω_o) | target band | band ÷ target | dominated by | β tracking | start ÷ best ADRC (median / worst) |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| scenario | σ | robust: diverged | band | chatter | best ADRC (ω_o) | target band | band ÷ target | dominated by | β tracking | start ÷ best ADRC (median / worst) |",
     );
+    out.push_str(if has_exact {
+        " start ÷ exact FL (median / worst) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+    } else {
+        "\n|---|---|---|---|---|---|---|---|---|---|---|\n"
+    });
     // The summary under the table: noisy cells (σ > 0 or an ADC) and all.
     let (mut logs, mut behind, mut noisy, mut dominated_cells) = (Vec::new(), 0, 0, 0);
     let (mut lost, mut runs, mut start_met, mut rows) = (0, 0, 0, 0);
+    let (mut exact_rows, mut exact_met, mut exact_beats_adrc) = (0, 0, 0);
     for c in cells.iter().filter(|c| c.contender == Contender::Robust) {
         let adrc: Vec<&Cell> = cells
             .iter()
@@ -726,6 +773,20 @@ pub fn comparison(cells: &[Cell]) -> String {
         let start_max = held()
             .map(|a| a.start_peak_max)
             .fold(f64::INFINITY, f64::min);
+        // The exact-FL reference's start (the file's K applied exactly).
+        let exact = cells.iter().find(|a| {
+            a.scenario == c.scenario && a.sensor == c.sensor && a.contender == Contender::ExactFl
+        });
+        if let Some(e) = exact {
+            exact_rows += 1;
+            exact_met += usize::from(
+                c.start_peak_median <= 2.0 * e.start_peak_median
+                    && c.start_peak_max <= 3.0 * e.start_peak_max,
+            );
+            exact_beats_adrc += usize::from(
+                e.start_peak_median <= 2.0 * start_median && e.start_peak_max <= 3.0 * start_max,
+            );
+        }
         let (label, band) = match best {
             Some(b) => (
                 b.contender
@@ -752,7 +813,7 @@ pub fn comparison(cells: &[Cell]) -> String {
             }
         }
         out.push_str(&format!(
-            "| {} | {} | {}/{} | {} | {} | {label} | {} | {} | {} | {} | {} / {} |\n",
+            "| {} | {} | {}/{} | {} | {} | {label} | {} | {} | {} | {} | {} / {} |{}\n",
             c.scenario,
             c.sensor.label(),
             c.diverged,
@@ -769,6 +830,15 @@ pub fn comparison(cells: &[Cell]) -> String {
             pct(c.beta_tracking_median),
             ratio(c.start_peak_median, start_median),
             ratio(c.start_peak_max, start_max),
+            match (has_exact, exact) {
+                (false, _) => String::new(),
+                (true, None) => " – |".into(),
+                (true, Some(e)) => format!(
+                    " {} / {} |",
+                    ratio(c.start_peak_median, e.start_peak_median),
+                    ratio(c.start_peak_max, e.start_peak_max)
+                ),
+            },
         ));
     }
     let geomean = (logs.iter().sum::<f64>() / logs.len() as f64).exp();
@@ -776,5 +846,10 @@ pub fn comparison(cells: &[Cell]) -> String {
         "\nOver the {} noisy cells (σ > 0 or an ADC) with a finite band ÷ target, its geometric mean is {geomean:.2}; {behind} of the {noisy} noisy cells are more than 2× behind (a lost run counts as ∞), and {lost} of their {runs} robust runs are lost. {dominated_cells} of the {rows} cells are dominated; the start target (≤ 2 / ≤ 3) is met in {start_met} of them.\n",
         logs.len(),
     ));
+    if exact_rows > 0 {
+        out.push_str(&format!(
+            "\nAgainst exact feedback linearization with the file's gains (the true state, α and β; the noise does not reach it), robust mode's start is within 2× (median) and 3× (worst seed) in {exact_met} of the {exact_rows} cells; exact feedback linearization itself meets the start target against the best ADRC in {exact_beats_adrc} of them.\n",
+        ));
+    }
     out
 }

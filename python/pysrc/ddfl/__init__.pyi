@@ -81,7 +81,8 @@ def study(
     duration: Optional[float] = ...,
     adrc_omegas: List[float] = ...,
 ) -> List[Dict[str, Any]]:
-    """The noise study's rows (study.csv's columns)."""
+    """The noise study's rows (study.csv's columns), as `ddfl study` gives them
+    (the exact-FL reference `exact_fl` included where the plant gives alpha and beta)."""
 
 def shapes() -> List[Tuple[int, int]]:
     """The supported (rho, m)."""
