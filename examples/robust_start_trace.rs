@@ -3,7 +3,8 @@
 //! its β̂ and statistical standard error, the law's β 20, 50 and 100
 //! samples after the hand-over, the peak of |y| over the run, and when the
 //! run left 1000·|y(0)| (if it did). With `--csv SEED`, that seed sample by
-//! sample: y, u, α and α̂, the IV's β̂, the filter's β_f and the law's β.
+//! sample: y, u, α and α̂, the IV's β̂, the filter's β_f and the law's β,
+//! the dither's amplitude (0 while the α drift is stepped down) and σ̂.
 //! Every β is printed relative to the plant's β (the study's b0).
 //!
 //! `cargo run --release --example robust_start_trace -- FILE [--sigma S |
@@ -97,10 +98,10 @@ fn main() -> Result<(), String> {
             peak,
         );
         if args.csv == Some(seed) {
-            println!("\nk,t,y,u,alpha,alpha_hat,beta_hat/beta,beta_f/beta,beta_law/beta");
+            println!("\nk,t,y,u,alpha,alpha_hat,beta_hat/beta,beta_f/beta,beta_law/beta,dither,sigma_hat");
             for (k, r) in rec.iter().enumerate().step_by(args.every.max(1)) {
                 println!(
-                    "{k},{:.4},{:.4e},{:.4e},{:.4e},{:.4e},{:.4},{:.4},{:.4}",
+                    "{k},{:.4},{:.4e},{:.4e},{:.4e},{:.4e},{:.4},{:.4},{:.4},{:.4e},{:.4e}",
                     r.t,
                     r.y_true,
                     r.rep.u,
@@ -109,6 +110,8 @@ fn main() -> Result<(), String> {
                     rel(r.rep.beta_hat),
                     rel(r.rep.beta_filter),
                     rel(r.rep.beta_law),
+                    r.rep.dither_amplitude.unwrap_or(f64::NAN),
+                    r.rep.noise_level.unwrap_or(f64::NAN),
                 );
             }
             println!();

@@ -5,8 +5,9 @@
 # the worst-case stack of the step, and the slow operations it uses.
 #   bash scripts/footprint.sh [--check]
 # --check: exit non-zero unless the firmware targets hold: f32 rho=2 step
-# code <= 13 KiB .text at opt-level "s" (8 KiB before robust mode, whose
-# Kalman filter and closed-loop estimator add 4.8 KiB: README, "Footprint"),
+# code <= 13.5 KiB .text at opt-level "s" (8 KiB before robust mode, whose
+# Kalman filter and closed-loop estimator add 4.8 KiB, 13 KiB before its α
+# drift followed the innovations, +0.4 KiB: docs/performance.md),
 # and the f32 rho = 1 and 2 step stack <= 256 bytes in every phase (rho = 3
 # is reported). CI runs it.
 # Needs: rustup target add thumbv7em-none-eabihf (stable and nightly),
@@ -57,7 +58,7 @@ for build in release release-o3 release-o3:vsqrt; do
     link "$lib" "$work/all.elf" $everything
     echo "| opt-level $opt | step, step_missed (excitation + identification + running) | $(sizes "$work/ps.elf") |"
     text=$(sizes "$work/ps.elf" | cut -d' ' -f1)
-    if [ "$profile" = release ] && [ "$text" -gt 13312 ]; then failed=1; fi
+    if [ "$profile" = release ] && [ "$text" -gt 13824 ]; then failed=1; fi
     echo "| opt-level $opt | all f32 rho=2 entry points (+ init, status, setters) | $(sizes "$work/all.elf") |"
 done
 echo
@@ -174,6 +175,6 @@ PY
 analyse "C ABI staticlib (ffi/, libddfl_ffi.a)" "$work/ss/$tgt/release/libddfl_ffi.a" $steps
 analyse "Rust firmware example (ffi/examples/firmware.rs, libfirmware.a): TIM2 handler through Shared" "$work/ss/$tgt/release/examples/libfirmware.a" TIM2
 if [ "$check" = 1 ] && [ "$failed" = 1 ]; then
-    echo "footprint check FAILED: a firmware target (13 KiB .text, 256 B f32 rho = 1, 2 step stack, complete call graph) is missed" >&2
+    echo "footprint check FAILED: a firmware target (13.5 KiB .text, 256 B f32 rho = 1, 2 step stack, complete call graph) is missed" >&2
     exit 1
 fi

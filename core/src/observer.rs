@@ -73,6 +73,18 @@
 //! [`crate::Settings::exploration_time`] the tail [`NOISE_TAIL`], sized by
 //! the noise measured there, times that.
 //!
+//! **α's drift from the innovations.** After the exploration time (with
+//! the derived α drift and β̂ accepted) the noise ratio r follows the
+//! innovations' low-frequency power κ̂ ([`LOW_BAND`]): one step of
+//! [`DRIFT_STEP`] per [`DRIFT_PERIOD`], slower while κ̂ < [`KAPPA_SLOW`]
+//! (α moves less than q assumes; down to the bandwidth floor), faster while
+//! κ̂ > [`KAPPA_FAST`] (the filter lags what α does; up to the derived q).
+//! While slower the dither is off, so the IV's instrument dies out and β̂
+//! holds (a slower filter leaves α's response to the dither in the
+//! innovations, which would bias it). Fixed cost: a low-pass, two sums and
+//! a count per sample, a step (N² multiplies, the Riccati recursion
+//! re-converging) once per period at most.
+//!
 //! **Output path.** As in paper mode the law is folded so that y(k)→u(k)
 //! is one subtraction and one multiply-add: u(k) = pre + w·(y(k) − ẑ₀⁻(k)).
 
@@ -153,6 +165,37 @@ const FILTER_BANDWIDTH_MIN: f64 = 2.0;
 /// the end of the exploration time.
 const NOISE_MEMORY: f64 = 100.0;
 
+/// The corner of the low-pass (first order, in ω_c) through which the
+/// innovations' low-frequency power κ̂ is measured: κ̂ = Σe_lp²/(Σe²·w/(2 −
+/// w)), w = LOW_BAND·ω_c·T, so that white innovations give κ̂ = 1. Below
+/// the filter's bandwidth ω_f the innovations' spectrum is about
+/// σ²·((ω/ω_f)^{2ρ+2} + q_true/q): an α drift q far above what α does shows
+/// as κ̂ ≪ 1 (down to the low-pass's leakage of the filter's band, about
+/// 0.01), one too small for what α does as κ̂ > 1.
+const LOW_BAND: f64 = 0.2;
+
+/// The α drift follows the innovations after the exploration time, in
+/// steps of [`DRIFT_STEP`] of the noise ratio r = σ²/(q·T^{2ρ+1}), one per
+/// [`DRIFT_PERIOD`]: slower while κ̂ < KAPPA_SLOW (down to the bandwidth
+/// floor [`FILTER_BANDWIDTH_MIN`]), faster while κ̂ > KAPPA_FAST (up to the
+/// derived q), held between. Measured on the family: with the derived
+/// filter the plants whose band it served show κ̂ ≥ 0.08 and those it made
+/// too fast 0.008–0.09; a filter too slow for what α does shows κ̂ of
+/// 1–100 (docs/decisions.md, "The α drift follows the innovations").
+const KAPPA_SLOW: f64 = 0.1;
+const KAPPA_FAST: f64 = 0.5;
+
+/// The step of the noise ratio (×4: the filter's bandwidth by 4^{1/(2ρ+2)},
+/// 1.26 at ρ = 2): small enough that the loop's own transient after a step
+/// does not read as a model error (one step to the floor did: the
+/// innovations of the state the fast filter had agitated).
+const DRIFT_STEP: f64 = 4.0;
+
+/// The samples between steps, in low-pass time constants 1/w (20/ω_c):
+/// about four independent values of e_lp per κ̂ (8 was measured too: the
+/// slow plants then reached their filter after the 30 s study).
+const DRIFT_PERIOD: f64 = 4.0;
+
 /// The weight of the newest correction in the drift of α̂ that a missed
 /// sample extrapolates (an exponential mean over about 1/`DRIFT_WEIGHT` = 4
 /// samples of L_ρ·e): long enough to average the noise out of the drift,
@@ -206,6 +249,17 @@ pub(crate) struct Observer<F, const N: usize> {
     pub(crate) e2_fast: F,
     /// Closed-loop samples seen (saturating).
     pub(crate) seen: u16,
+    /// The low-passed innovation e_lp (weight [`ObserverModel::lp_weight`])
+    /// and the sums of e_lp² and e² over the current [`DRIFT_PERIOD`]: κ̂
+    /// ([`LOW_BAND`]).
+    pub(crate) lp: F,
+    pub(crate) lp2_sum: F,
+    pub(crate) e2_sum: F,
+    /// While the α drift follows the innovations ([`KAPPA_SLOW`]), the
+    /// samples into the current period, 1 ..= drift_period; 0 before.
+    /// r_fast: the derived noise ratio, the fastest the steps go.
+    pub(crate) period: u16,
+    pub(crate) r_fast: F,
     /// P⁻₀₀ when the gain last settled: after an outage the prediction's
     /// variance exceeds [`OUTAGE_VARIANCE`] times it, and the IV pauses.
     pub(crate) p00_settled: F,
@@ -283,6 +337,14 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     /// passes through every value below its ceiling once, so the end of
     /// the exploration time happens once.
     pub(crate) exploration_samples: u16,
+    /// The low-pass's weight LOW_BAND·ω_c·T ([`LOW_BAND`]) and
+    /// KAPPA_SLOW·w/(2 − w): κ̂ is below [`KAPPA_SLOW`] when
+    /// kappa_scale·Σe² > Σe_lp².
+    pub(crate) lp_weight: F,
+    pub(crate) kappa_scale: F,
+    /// KAPPA_FAST·w/(2 − w), and the samples per step ([`DRIFT_PERIOD`]).
+    pub(crate) kappa_fast: F,
+    pub(crate) drift_period: u16,
     /// The prior on |β| and the declared sign (+1/−1).
     pub(crate) beta_min: F,
     pub(crate) beta_max: F,
@@ -347,6 +409,7 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
         let y_res = st.y_resolution.to_f64();
         let explore = libm::round(seconds(st.exploration_time, EXPLORATION_TIME_CONSTANTS) / t);
         let t_2rho1 = libm::pow(t, (2 * rho + 1) as f64);
+        let lp_weight = (LOW_BAND * omega_c * t).min(1.0);
         let (unit, unit_per_authority) = match st.alpha_drift {
             Some(q) => (q.to_f64() * t_2rho1, false),
             None => (ALPHA_DRIFT_PER_AUTHORITY * omega_c * t_2rho1, true),
@@ -390,6 +453,10 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
                 F::from_f64(if a > 0.0 { k0 / a } else { 0.0 })
             },
             exploration_samples: explore.clamp(0.0, 65_534.0) as u16,
+            lp_weight: F::from_f64(lp_weight),
+            kappa_scale: F::from_f64(KAPPA_SLOW * lp_weight / (2.0 - lp_weight)),
+            kappa_fast: F::from_f64(KAPPA_FAST * lp_weight / (2.0 - lp_weight)),
+            drift_period: libm::round(DRIFT_PERIOD / lp_weight).clamp(1.0, 65_535.0) as u16,
             beta_min: st.beta_min,
             beta_max,
             beta_center: F::from_f64(libm::sqrt(st.beta_min.to_f64() * beta_max.to_f64())),
@@ -578,6 +645,11 @@ impl<F: Real, const N: usize> Observer<F, N> {
             e2: z,
             e2_fast: z,
             seen: 0,
+            lp: z,
+            lp2_sum: z,
+            e2_sum: z,
+            period: 0,
+            r_fast: z,
             p00_settled: z,
             se: z,
             beta_law: z,
@@ -629,6 +701,10 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.s = [[z; 2]; N];
         self.zd = [z; N];
         self.seen = 0;
+        self.lp = z;
+        self.lp2_sum = z;
+        self.e2_sum = z;
+        self.period = 0;
         self.p00_settled = F::infinity();
         self.dither = z;
         self.dither_scale = F::one();
@@ -809,14 +885,113 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let floor = om.sigma2_floor / self.unit;
         if r.is_finite() {
             let r = if r > floor { r } else { floor };
-            // d/a = NOISE_TAIL·σ̂·|K₀|/(|β_law|·a), at most 1.
-            let tail = F::from_f64(NOISE_TAIL) * (r * self.unit).root() * om.tail_per_noise
-                / self.beta_law.fabs();
-            self.tail = if tail < F::one() { tail } else { F::one() };
-            self.r = om.cap_noise_ratio(r);
+            self.tail = Self::noise_tail(om, r * self.unit, self.beta_law);
+            let r = om.cap_noise_ratio(r);
+            self.r = r;
+            self.frozen = false;
+            self.steps = 0;
+            // From here the α drift follows the innovations (the derived
+            // α drift only; a given one is used as given), from the
+            // derived filter, once β̂ is accepted.
+            if om.unit_per_authority && self.accepted(om) {
+                self.r_fast = r;
+                self.lp = F::zero();
+                self.lp2_sum = F::zero();
+                self.e2_sum = F::zero();
+                self.period = 1;
+            }
+        }
+        // Once: the count moves past the exploration time even where the
+        // IV does not count this sample (paused after an outage, or held).
+        self.seen = self.seen.saturating_add(1);
+    }
+
+    /// The dither's tail after the exploration time for the noise σ̂² and
+    /// the law's β: d/a = NOISE_TAIL·σ̂·|K₀|/(|β_law|·a), at most 1. Runs
+    /// once per start and per step: the shared out-of-line root.
+    #[inline(always)]
+    fn noise_tail(om: &ObserverModel<F, N>, sigma2: F, beta_law: F) -> F {
+        let tail = F::from_f64(NOISE_TAIL) * crate::real::root_cold(sigma2) * om.tail_per_noise
+            / beta_law.fabs();
+        if tail < F::one() {
+            tail
+        } else {
+            F::one()
+        }
+    }
+
+    /// κ̂ over one [`DRIFT_PERIOD`] while the α drift follows the
+    /// innovations; at the period's end a step ([`Self::drift_step`]).
+    /// Fixed cost: a low-pass, two sums, a count.
+    #[inline(always)]
+    fn drift_follow(&mut self, om: &ObserverModel<F, N>, e: F) {
+        self.lp = self.lp + om.lp_weight * (e - self.lp);
+        self.lp2_sum = self.lp2_sum + self.lp * self.lp;
+        self.e2_sum = self.e2_sum + e * e;
+        if self.period < om.drift_period {
+            self.period += 1;
+        } else {
+            // One call site (drift_step is inlined): the direction first.
+            let slower = self.lp2_sum < om.kappa_scale * self.e2_sum;
+            let faster = self.lp2_sum > om.kappa_fast * self.e2_sum;
+            self.drift_step(om, slower, faster);
+        }
+    }
+
+    /// One step of the noise ratio, slower (×[`DRIFT_STEP`], at most the
+    /// bandwidth floor) or faster (÷, at least the derived r_fast). σ̂² =
+    /// r·unit is kept (q·T^{2ρ+1} = unit moves the other way), and so is
+    /// the covariance's physical value (P rescaled): the gain is
+    /// continuous and the recursion settles on the new filter. Resets the
+    /// period's sums; neither direction: only that.
+    #[inline(always)]
+    fn drift_step(&mut self, om: &ObserverModel<F, N>, slower: bool, faster: bool) {
+        let step = F::from_f64(DRIFT_STEP);
+        let r = if slower {
+            om.cap_noise_ratio(self.r * step)
+        } else if faster {
+            let r = self.r / step;
+            if r > self.r_fast {
+                r
+            } else {
+                self.r_fast
+            }
+        } else {
+            self.r
+        };
+        let c = r / self.r;
+        // A ratio at 0 (σ̂² at its floor of 0) has no step: c = 0/0 fails
+        // the comparisons, as a non-finite one does.
+        if c > F::zero() && c <= F::max_value() && c != F::one() {
+            // The dither serves the IV, which holds while the filter is
+            // slower than the derived one: off there, back at the noise's
+            // tail with the derived filter.
+            self.tail = if r > self.r_fast {
+                F::zero()
+            } else {
+                Self::noise_tail(om, self.r * self.unit, self.beta_law)
+            };
+            for row in self.p.iter_mut() {
+                for x in row.iter_mut() {
+                    *x = *x * c;
+                }
+            }
+            self.unit = self.unit / c;
+            self.r = r;
             self.frozen = false;
             self.steps = 0;
         }
+        self.lp2_sum = F::zero();
+        self.e2_sum = F::zero();
+        self.period = 1;
+    }
+
+    /// β̂ accepted by the gate ([`Self::accept`]'s test).
+    fn accepted(&self, om: &ObserverModel<F, N>) -> bool {
+        let var = self.e2 * (self.piv * self.piv * self.m + self.piv.fabs() * om.one_minus_lambda);
+        let beta = self.zeta * om.sign_inv_t_rho;
+        let k2 = F::from_f64(ACCEPT_STANDARD_ERRORS * ACCEPT_STANDARD_ERRORS);
+        self.zeta * self.zeta > k2 * var && beta >= om.beta_min && beta <= om.beta_max
     }
 
     /// One recursive-IV step with the prediction error `e`: regressor ψ =
@@ -826,6 +1001,12 @@ impl<F: Real, const N: usize> Observer<F, N> {
         // After an outage the innovations carry the outage's model error,
         // not β: the IV (and its noise estimate) pause until the filter has
         // caught up.
+        // After the exploration time the α drift follows the innovations
+        // (with the dither off while the filter is slower than the derived
+        // one, the instrument dies out and the IV below holds its β̂).
+        if self.period != 0 {
+            self.drift_follow(om, e);
+        }
         if self.p[0][0] > F::from_f64(OUTAGE_VARIANCE) * self.p00_settled {
             return;
         }

@@ -160,7 +160,11 @@ pub struct Settings<F> {
     /// measured against the input's authority β̂·a, so that q carries the
     /// plant's units by construction; raised where needed (with the noise
     /// level measured) so that the filter's bandwidth is at least 2·ω_c.
-    /// A given value is used as given.
+    /// After the exploration time the derived q follows the innovations:
+    /// lowered in steps while their low-frequency power shows α moving less
+    /// than q assumes, raised back while it shows the filter lagging (at
+    /// most to the derived value; the dither is off and β̂ holds while it
+    /// is lower). A given value is used as given.
     #[cfg_attr(feature = "serde", serde(default))]
     pub alpha_drift: Option<F>,
     /// Robust mode: the memory of the closed-loop estimator of β, in

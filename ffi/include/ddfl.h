@@ -36,7 +36,7 @@ extern "C" {
  * checks it once against the library it links:
  * `ddfl_abi_version() == DDFL_ABI_VERSION` (the struct layouts can be
  * checked field by field with ddfl_abi_layout, below). */
-#define DDFL_ABI_VERSION 1
+#define DDFL_ABI_VERSION 2
 uint32_t ddfl_abi_version(void);
 
 /* Error codes. */
@@ -148,14 +148,14 @@ int32_t ddfl_f64_config_default(ddfl_config_f64 *cfg, double sample_period);
     int32_t NAME##_set_reference(NAME *c, const F *ref);   /* rho + 1 values */ \
     int32_t NAME##_restart_excitation(NAME *c);
 
-#define DDFL_F32_R1_SIZE 608
+#define DDFL_F32_R1_SIZE 640
 #define DDFL_F32_R2_SIZE 808
 #define DDFL_F32_R3_SIZE 1072
-#define DDFL_F64_R1_SIZE 1144
+#define DDFL_F64_R1_SIZE 1200
 #define DDFL_F64_R2_SIZE 1552
 #define DDFL_F64_R3_SIZE 2080
-#define DDFL_F32_R3_M12_SIZE 1272
-#define DDFL_F64_R3_M12_SIZE 2480
+#define DDFL_F32_R3_M12_SIZE 1288
+#define DDFL_F64_R3_M12_SIZE 2504
 
 DDFL_VARIANT(ddfl_f32_r1, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R1_SIZE)
 DDFL_VARIANT(ddfl_f32_r2, float, ddfl_config_f32, ddfl_status_f32, DDFL_F32_R2_SIZE)

@@ -9,7 +9,7 @@ use ddfl_core::{
 /// The ABI of `include/ddfl.h` (its `DDFL_ABI_VERSION`): a struct's
 /// layout, a function's signature or meaning, or an error code changes only
 /// with a new number.
-pub const DDFL_ABI_VERSION: u32 = 1;
+pub const DDFL_ABI_VERSION: u32 = 2;
 
 /// [`DDFL_ABI_VERSION`], for a C program to check against the header it
 /// was compiled with.
@@ -653,7 +653,7 @@ variant!(
     1,
     2,
     2,
-    DDFL_F32_R1_SIZE = 608,
+    DDFL_F32_R1_SIZE = 640,
     ddfl_f32_r1_size,
     ddfl_f32_r1_init,
     ddfl_f32_r1_step,
@@ -701,7 +701,7 @@ variant!(
     1,
     2,
     2,
-    DDFL_F64_R1_SIZE = 1144,
+    DDFL_F64_R1_SIZE = 1200,
     ddfl_f64_r1_size,
     ddfl_f64_r1_init,
     ddfl_f64_r1_step,
@@ -750,7 +750,7 @@ variant!(
     3,
     4,
     12,
-    DDFL_F32_R3_M12_SIZE = 1272,
+    DDFL_F32_R3_M12_SIZE = 1288,
     ddfl_f32_r3_m12_size,
     ddfl_f32_r3_m12_init,
     ddfl_f32_r3_m12_step,
@@ -766,7 +766,7 @@ variant!(
     3,
     4,
     12,
-    DDFL_F64_R3_M12_SIZE = 2480,
+    DDFL_F64_R3_M12_SIZE = 2504,
     ddfl_f64_r3_m12_size,
     ddfl_f64_r3_m12_init,
     ddfl_f64_r3_m12_step,

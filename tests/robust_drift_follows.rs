@@ -1,0 +1,85 @@
+//! Robust mode's α drift follows the innovations after the exploration
+//! time (`core/src/observer.rs`, `KAPPA_SLOW`): the filter steps down
+//! while the innovations' low-frequency power κ̂ shows α moving less than
+//! the derived α drift assumes, holds while κ̂ is moderate, and steps back
+//! up while it is large.
+//!
+//! Statistical model: each seed is an independent draw of the excitation,
+//! the dither and the noise; the band (max ‖ξ‖ over the last third) is a
+//! per-run figure and each check is on the median of 5 seeds against the
+//! ADRC given the true b0 in the same runs. Each bound sits near the
+//! geometric mean of the figure with the rule and without the part of it
+//! under test (measured with 5 seeds unless said; the 20-seed family table
+//! is docs/family.md):
+//! - the 1 kHz motor (α = −10·x₂ + 5·sin 4x₁, small near ξ = 0), σ = 1e-3:
+//!   6.4× the ADRC's at ω_o = 10 with the steps (6.1× over 20 seeds), 30×
+//!   with the derived filter alone (`KAPPA_SLOW` = 0); bound 12;
+//! - the gain step (α moves with its Van der Pol internal state), σ =
+//!   1e-3: 0.87× the ADRC's at ω_o = 20, 2.2× when the filter steps down
+//!   at every period (`KAPPA_SLOW` = ∞: no hold); bound 1.4;
+//! - the motor with a load oscillation 300·sin 15t added to α from
+//!   t = 20 s, after the steps have taken the filter down: 0.45× the ADRC's
+//!   at ω_o = 100 with the steps back up, 5.9× without them
+//!   (`KAPPA_FAST` = ∞); bound 1.5.
+use ddfl::sim::study::{Contender, Sensor, StudyScenario};
+use std::path::Path;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn scenario(file: &str) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(root.join(file)).unwrap()
+}
+
+/// The median band of robust mode over that of ADRC (true b0, ω_o) at σ
+/// (in the file's y scale), seeds 1..=5.
+fn band_ratio(toml: &str, sigma: f64, omega_o: f64) -> f64 {
+    let sc = StudyScenario::from_toml(toml).unwrap();
+    let band = |who| {
+        median(
+            (1..=5)
+                .map(|seed| {
+                    let m = sc.run(who, Sensor::Noise(sigma), seed, None).unwrap();
+                    assert!(!m.diverged, "{who:?} seed {seed}");
+                    m.xi_norm_max_last_third
+                })
+                .collect(),
+        )
+    };
+    let ratio = band(Contender::Robust) / band(Contender::AdrcB0 { omega_o });
+    eprintln!("{}: {ratio:.2}× ADRC w{omega_o}", sc.scenario.name);
+    ratio
+}
+
+#[test]
+fn the_filter_steps_down_where_alpha_moves_little() {
+    let motor = scenario("scenarios/family/r2_motor_1khz.toml");
+    assert!(band_ratio(&motor, 1e-3, 10.0) <= 12.0);
+}
+
+#[test]
+fn the_filter_stops_stepping_down_where_alpha_moves() {
+    let step = scenario("scenarios/family/r2_gain_step.toml");
+    assert!(band_ratio(&step, 1e-3, 20.0) <= 1.4);
+}
+
+#[test]
+fn the_filter_steps_back_up_when_alpha_starts_moving() {
+    let load = "300*sin(15*t)*min(1, max(0, (t - 20)*1e9))";
+    let motor = scenario("scenarios/family/r2_motor_1khz.toml")
+        .replace("name = \"r2_motor_1khz\"", "name = \"motor_load\"")
+        .replace("duration = 30.0", "duration = 45.0")
+        .replace(
+            "5*sin(4*x1) + 100*u",
+            &format!("5*sin(4*x1) + {load} + 100*u"),
+        )
+        .replace(
+            "alpha = \"-10*x2 + 5*sin(4*x1)\"",
+            &format!("alpha = \"-10*x2 + 5*sin(4*x1) + {load}\""),
+        );
+    assert!(motor.contains(load) && motor.contains("45.0"));
+    assert!(band_ratio(&motor, 1e-3, 100.0) <= 1.5);
+}
