@@ -12,15 +12,15 @@
 //! under test (measured with 5 seeds unless said; the 20-seed family table
 //! is docs/family.md):
 //! - the 1 kHz motor (α = −10·x₂ + 5·sin 4x₁, small near ξ = 0), σ = 1e-3:
-//!   6.4× the ADRC's at ω_o = 10 with the steps (6.1× over 20 seeds), 30×
-//!   with the derived filter alone (`KAPPA_SLOW` = 0); bound 12;
+//!   2.5× the ADRC's at ω_o = 10 with the steps (2.5× over 20 seeds), 30×
+//!   with the derived filter alone (`KAPPA_SLOW` = 0); bound 8;
 //! - the gain step (α moves with its Van der Pol internal state), σ =
-//!   1e-3: 0.87× the ADRC's at ω_o = 20, 2.2× when the filter steps down
+//!   1e-3: 0.87× the ADRC's at ω_o = 20, 120× when the filter steps down
 //!   at every period (`KAPPA_SLOW` = ∞: no hold); bound 1.4;
 //! - the motor with a load oscillation 300·sin 15t added to α from
-//!   t = 20 s, after the steps have taken the filter down: 0.45× the ADRC's
-//!   at ω_o = 100 with the steps back up, 5.9× without them
-//!   (`KAPPA_FAST` = ∞); bound 1.5.
+//!   t = 20 s, after the steps have taken the filter down: 0.36× the ADRC's
+//!   at ω_o = 100 with the steps back up, 5.2× without them
+//!   (`KAPPA_FAST` = ∞); bound 1.4.
 use ddfl::sim::study::{Contender, Sensor, StudyScenario};
 use std::path::Path;
 
@@ -57,7 +57,7 @@ fn band_ratio(toml: &str, sigma: f64, omega_o: f64) -> f64 {
 #[test]
 fn the_filter_steps_down_where_alpha_moves_little() {
     let motor = scenario("scenarios/family/r2_motor_1khz.toml");
-    assert!(band_ratio(&motor, 1e-3, 10.0) <= 12.0);
+    assert!(band_ratio(&motor, 1e-3, 10.0) <= 8.0);
 }
 
 #[test]
@@ -81,5 +81,5 @@ fn the_filter_steps_back_up_when_alpha_starts_moving() {
             &format!("alpha = \"-10*x2 + 5*sin(4*x1) + {load}\""),
         );
     assert!(motor.contains(load) && motor.contains("45.0"));
-    assert!(band_ratio(&motor, 1e-3, 100.0) <= 1.5);
+    assert!(band_ratio(&motor, 1e-3, 100.0) <= 1.4);
 }

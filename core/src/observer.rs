@@ -77,7 +77,8 @@
 //! the derived α drift and β̂ accepted) the noise ratio r follows the
 //! innovations' low-frequency power κ̂ ([`LOW_BAND`]): one step of
 //! [`DRIFT_STEP`] per [`DRIFT_PERIOD`], slower while κ̂ < [`KAPPA_SLOW`]
-//! (α moves less than q assumes; down to the bandwidth floor), faster while
+//! (α moves less than q assumes; down to a filter of the loop's own
+//! bandwidth, [`FOLLOW_BANDWIDTH_MIN`]), faster while
 //! κ̂ > [`KAPPA_FAST`] (the filter lags what α does; up to the derived q).
 //! While slower the dither is off, so the IV's instrument dies out and β̂
 //! holds (a slower filter leaves α's response to the dither in the
@@ -176,8 +177,8 @@ const LOW_BAND: f64 = 0.2;
 
 /// The α drift follows the innovations after the exploration time, in
 /// steps of [`DRIFT_STEP`] of the noise ratio r = σ²/(q·T^{2ρ+1}), one per
-/// [`DRIFT_PERIOD`]: slower while κ̂ < KAPPA_SLOW (down to the bandwidth
-/// floor [`FILTER_BANDWIDTH_MIN`]), faster while κ̂ > KAPPA_FAST (up to the
+/// [`DRIFT_PERIOD`]: slower while κ̂ < KAPPA_SLOW (down to a filter of
+/// bandwidth [`FOLLOW_BANDWIDTH_MIN`]·ω_c), faster while κ̂ > KAPPA_FAST (up to the
 /// derived q), held between. Measured on the family: with the derived
 /// filter the plants whose band it served show κ̂ ≥ 0.08 and those it made
 /// too fast 0.008–0.09; a filter too slow for what α does shows κ̂ of
@@ -190,6 +191,32 @@ const KAPPA_FAST: f64 = 0.5;
 /// does not read as a model error (one step to the floor did: the
 /// innovations of the state the fast filter had agitated).
 const DRIFT_STEP: f64 = 4.0;
+
+/// The slowest filter the steps go to, as its bandwidth in ω_c: the
+/// loop's own, below the derived α drift's floor [`FILTER_BANDWIDTH_MIN`].
+/// That floor keeps a filter started on a guess (the prior, the window's
+/// β̂) from feeding the loop's own α back slower than the loop; the steps
+/// go below it only on the innovations' evidence, with β̂ accepted, and
+/// come back up when κ̂ shows a lag. Measured on the family (2·ω_c: the
+/// geometric mean 1.22, the motor 6.2×; ω_c: 0.99 and 2.5×; 0.5·ω_c: 0.90
+/// and 1.2×, but a load oscillation at 15 rad/s appearing after the steps
+/// went down then stayed 2.2× behind ADRC, the low-passed innovations
+/// hardly seeing a lag above the filter's band; docs/decisions.md, "Kept:
+/// the α drift follows the innovations").
+const FOLLOW_BANDWIDTH_MIN: f64 = 1.0;
+
+/// (FILTER_BANDWIDTH_MIN/FOLLOW_BANDWIDTH_MIN)^{2N}: the steps' largest
+/// noise ratio per the derived floor's (N = ρ + 1 states).
+const fn follow_floor_ratio(n: usize) -> f64 {
+    let base = FILTER_BANDWIDTH_MIN / FOLLOW_BANDWIDTH_MIN;
+    let mut x = 1.0;
+    let mut i = 0;
+    while i < 2 * n {
+        x *= base;
+        i += 1;
+    }
+    x
+}
 
 /// The samples between steps, in low-pass time constants 1/w (20/ω_c):
 /// about four independent values of e_lp per κ̂ (8 was measured too: the
@@ -938,8 +965,8 @@ impl<F: Real, const N: usize> Observer<F, N> {
         }
     }
 
-    /// One step of the noise ratio, slower (×[`DRIFT_STEP`], at most the
-    /// bandwidth floor) or faster (÷, at least the derived r_fast). σ̂² =
+    /// One step of the noise ratio, slower (×[`DRIFT_STEP`], at most
+    /// [`FOLLOW_BANDWIDTH_MIN`]'s) or faster (÷, at least the derived r_fast). σ̂² =
     /// r·unit is kept (q·T^{2ρ+1} = unit moves the other way), and so is
     /// the covariance's physical value (P rescaled): the gain is
     /// continuous and the recursion settles on the new filter. Resets the
@@ -948,7 +975,16 @@ impl<F: Real, const N: usize> Observer<F, N> {
     fn drift_step(&mut self, om: &ObserverModel<F, N>, slower: bool, faster: bool) {
         let step = F::from_f64(DRIFT_STEP);
         let r = if slower {
-            om.cap_noise_ratio(self.r * step)
+            // r at most r_max·(FILTER_BANDWIDTH_MIN/FOLLOW_BANDWIDTH_MIN)^{2ρ+2}
+            // (r = (ω_f·T)^{−(2ρ+2)}): the filter no slower than
+            // FOLLOW_BANDWIDTH_MIN·ω_c.
+            let most = om.r_max * F::from_f64(const { follow_floor_ratio(N) });
+            let r = self.r * step;
+            if r < most {
+                r
+            } else {
+                most
+            }
         } else if faster {
             let r = self.r / step;
             if r > self.r_fast {
