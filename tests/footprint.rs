@@ -6,7 +6,7 @@
 use ddfl::core_ctl::ControllerR2M3;
 
 #[test]
-fn paper_controller_in_f32_fits_704_bytes() {
+fn paper_controller_in_f32_fits_736_bytes() {
     let n = std::mem::size_of::<ControllerR2M3<f32>>();
     eprintln!("size_of ControllerR2M3<f32> = {n}");
     assert!(n <= 736, "{n} bytes");

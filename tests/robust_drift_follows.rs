@@ -80,6 +80,7 @@ fn the_filter_steps_back_up_when_alpha_starts_moving() {
             "alpha = \"-10*x2 + 5*sin(4*x1)\"",
             &format!("alpha = \"-10*x2 + 5*sin(4*x1) + {load}\""),
         );
-    assert!(motor.contains(load) && motor.contains("45.0"));
+    // Both replacements took (the plant and its α), and the longer run.
+    assert!(motor.matches(load).count() == 2 && motor.contains("duration = 45.0"));
     assert!(band_ratio(&motor, 1e-3, 100.0) <= 1.4);
 }

@@ -179,17 +179,17 @@ const LOW_BAND: f64 = 0.2;
 /// steps of [`DRIFT_STEP`] of the noise ratio r = σ²/(q·T^{2ρ+1}), one per
 /// [`DRIFT_PERIOD`]: slower while κ̂ < KAPPA_SLOW (down to a filter of
 /// bandwidth [`FOLLOW_BANDWIDTH_MIN`]·ω_c), faster while κ̂ > KAPPA_FAST (up to the
-/// derived q), held between. Measured on the family: with the derived
-/// filter the plants whose band it served show κ̂ ≥ 0.08 and those it made
-/// too fast 0.008–0.09; a filter too slow for what α does shows κ̂ of
-/// 1–100 (docs/decisions.md, "The α drift follows the innovations").
+/// derived q), held between. The thresholds separate, on the family, the
+/// plants whose band the derived filter served from those it made too
+/// fast, and a filter too slow for what α does (the measurements:
+/// docs/decisions.md, "Kept: the α drift follows the innovations").
 const KAPPA_SLOW: f64 = 0.1;
 const KAPPA_FAST: f64 = 0.5;
 
 /// The step of the noise ratio (×4: the filter's bandwidth by 4^{1/(2ρ+2)},
 /// 1.26 at ρ = 2): small enough that the loop's own transient after a step
 /// does not read as a model error (one step to the floor did: the
-/// innovations of the state the fast filter had agitated).
+/// innovations of the state the fast filter had agitated; docs/decisions.md).
 const DRIFT_STEP: f64 = 4.0;
 
 /// The slowest filter the steps go to, as its bandwidth in ω_c: the
@@ -197,12 +197,10 @@ const DRIFT_STEP: f64 = 4.0;
 /// That floor keeps a filter started on a guess (the prior, the window's
 /// β̂) from feeding the loop's own α back slower than the loop; the steps
 /// go below it only on the innovations' evidence, with β̂ accepted, and
-/// come back up when κ̂ shows a lag. Measured on the family (2·ω_c: the
-/// geometric mean 1.22, the motor 6.2×; ω_c: 0.99 and 2.5×; 0.5·ω_c: 0.90
-/// and 1.2×, but a load oscillation at 15 rad/s appearing after the steps
-/// went down then stayed 2.2× behind ADRC, the low-passed innovations
-/// hardly seeing a lag above the filter's band; docs/decisions.md, "Kept:
-/// the α drift follows the innovations").
+/// come back up when κ̂ shows a lag. Lower, a disturbance above the slow
+/// filter's band that appears later hardly shows in the low-passed
+/// innovations, and the steps back up come late (the floors measured:
+/// docs/decisions.md, "Kept: the α drift follows the innovations").
 const FOLLOW_BANDWIDTH_MIN: f64 = 1.0;
 
 /// (FILTER_BANDWIDTH_MIN/FOLLOW_BANDWIDTH_MIN)^{2N}: the steps' largest
@@ -219,8 +217,8 @@ const fn follow_floor_ratio(n: usize) -> f64 {
 }
 
 /// The samples between steps, in low-pass time constants 1/w (20/ω_c):
-/// about four independent values of e_lp per κ̂ (8 was measured too: the
-/// slow plants then reached their filter after the 30 s study).
+/// about four independent values of e_lp per κ̂, short enough that the
+/// slowest plants' filters settle within a study's run (docs/decisions.md).
 const DRIFT_PERIOD: f64 = 4.0;
 
 /// The weight of the newest correction in the drift of α̂ that a missed
@@ -366,9 +364,9 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     pub(crate) exploration_samples: u16,
     /// The low-pass's weight LOW_BAND·ω_c·T ([`LOW_BAND`]) and
     /// KAPPA_SLOW·w/(2 − w): κ̂ is below [`KAPPA_SLOW`] when
-    /// kappa_scale·Σe² > Σe_lp².
+    /// kappa_slow·Σe² > Σe_lp².
     pub(crate) lp_weight: F,
-    pub(crate) kappa_scale: F,
+    pub(crate) kappa_slow: F,
     /// KAPPA_FAST·w/(2 − w), and the samples per step ([`DRIFT_PERIOD`]).
     pub(crate) kappa_fast: F,
     pub(crate) drift_period: u16,
@@ -481,7 +479,7 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             },
             exploration_samples: explore.clamp(0.0, 65_534.0) as u16,
             lp_weight: F::from_f64(lp_weight),
-            kappa_scale: F::from_f64(KAPPA_SLOW * lp_weight / (2.0 - lp_weight)),
+            kappa_slow: F::from_f64(KAPPA_SLOW * lp_weight / (2.0 - lp_weight)),
             kappa_fast: F::from_f64(KAPPA_FAST * lp_weight / (2.0 - lp_weight)),
             drift_period: libm::round(DRIFT_PERIOD / lp_weight).clamp(1.0, 65_535.0) as u16,
             beta_min: st.beta_min,
@@ -959,7 +957,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             self.period += 1;
         } else {
             // One call site (drift_step is inlined): the direction first.
-            let slower = self.lp2_sum < om.kappa_scale * self.e2_sum;
+            let slower = self.lp2_sum < om.kappa_slow * self.e2_sum;
             let faster = self.lp2_sum > om.kappa_fast * self.e2_sum;
             self.drift_step(om, slower, faster);
         }
@@ -1022,27 +1020,45 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.period = 1;
     }
 
-    /// β̂ accepted by the gate ([`Self::accept`]'s test).
+    /// σₑ²·(P²·M + P·(1 − λ)): the IV estimate's variance (of ζ̂), plus the
+    /// prior's share (which dominates before the instruments carry
+    /// information).
+    #[inline(always)]
+    fn iv_variance(&self, om: &ObserverModel<F, N>) -> F {
+        self.e2 * (self.piv * self.piv * self.m + self.piv.fabs() * om.one_minus_lambda)
+    }
+
+    /// β̂ accepted by the gate now ([`Self::certain`] on the current
+    /// variance).
     fn accepted(&self, om: &ObserverModel<F, N>) -> bool {
-        let var = self.e2 * (self.piv * self.piv * self.m + self.piv.fabs() * om.one_minus_lambda);
         let beta = self.zeta * om.sign_inv_t_rho;
+        self.certain(om, self.iv_variance(om), beta)
+    }
+
+    /// The gate's test on ζ̂ with variance `var`, `beta` = ζ̂·sign/T^ρ (β̂
+    /// times the declared sign: |β̂| when the sign is right): ζ̂ fixes the
+    /// declared sign by [`ACCEPT_STANDARD_ERRORS`] and β̂ lies in the prior
+    /// (β_min > 0).
+    #[inline(always)]
+    fn certain(&self, om: &ObserverModel<F, N>, var: F, beta: F) -> bool {
+        let zeta = self.zeta;
         let k2 = F::from_f64(ACCEPT_STANDARD_ERRORS * ACCEPT_STANDARD_ERRORS);
-        self.zeta * self.zeta > k2 * var && beta >= om.beta_min && beta <= om.beta_max
+        zeta * zeta > k2 * var && beta >= om.beta_min && beta <= om.beta_max
     }
 
     /// One recursive-IV step with the prediction error `e`: regressor ψ =
     /// s₀, instrument ζ = s_d,₀, pseudo-target e + ψ·ζ_f.
     #[inline(always)]
     fn iv_step(&mut self, om: &ObserverModel<F, N>, e: F) {
-        // After an outage the innovations carry the outage's model error,
-        // not β: the IV (and its noise estimate) pause until the filter has
-        // caught up.
         // After the exploration time the α drift follows the innovations
         // (with the dither off while the filter is slower than the derived
         // one, the instrument dies out and the IV below holds its β̂).
         if self.period != 0 {
             self.drift_follow(om, e);
         }
+        // After an outage the innovations carry the outage's model error,
+        // not β: the IV (and its noise estimate) pause until the filter has
+        // caught up.
         if self.p[0][0] > F::from_f64(OUTAGE_VARIANCE) * self.p00_settled {
             return;
         }
@@ -1116,9 +1132,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
     #[inline(always)]
     fn accept(&mut self, om: &ObserverModel<F, N>) {
         let zeta = self.zeta;
-        // σₑ²·(P²·M + P·(1 − λ)): the IV variance, plus the prior's share
-        // (which dominates before the instruments carry information).
-        let var = self.e2 * (self.piv * self.piv * self.m + self.piv.fabs() * om.one_minus_lambda);
+        let var = self.iv_variance(om);
         // SE² = var/T^{2ρ}; √ by one Newton step from the last value.
         let se2 = var * om.inv_t_rho2;
         let s = self.se;
@@ -1133,11 +1147,8 @@ impl<F: Real, const N: usize> Observer<F, N> {
             self.dither_scale = F::one();
             return;
         }
-        // β̂ times the declared sign (|β̂| when the sign is right): in the
-        // prior, β_min > 0, only with the declared sign.
         let beta = zeta * om.sign_inv_t_rho;
-        let k2 = F::from_f64(ACCEPT_STANDARD_ERRORS * ACCEPT_STANDARD_ERRORS);
-        let certain = zeta * zeta > k2 * var && beta >= om.beta_min && beta <= om.beta_max;
+        let certain = self.certain(om, var, beta);
         let slew = F::from_f64(SLEW);
         let ucb = beta + F::from_f64(LAW_UCB) * se;
         let target = if certain {
