@@ -9,7 +9,9 @@
 //! the per-phase median and maximum.
 //!
 //! A sample reported missed every 97 samples after 5 s, and NaN bursts at
-//! 6 s exercise the fault path.
+//! 6 s exercise the fault path. Paper mode runs 15 s; robust mode 45 s, so
+//! that two thirds of its running samples lie after its exploration time
+//! (15.7 s here: 70/ω_c), in the steady state a firmware spends its hours in.
 use ddfl::core_ctl::{ControllerR2M3, Mode, Output, Phase, Real, Settings, Sign};
 use ddfl::sim::integrate::Rk4;
 use ddfl::sim::plant::Plant;
@@ -32,10 +34,11 @@ fn ddfl_probe_step_f32(c: &mut ControllerR2M3<f32>, y: Option<f32>) -> Output<f3
     }
 }
 
-/// The closed loop of case 1 with `probe` as the controller; returns the
-/// phase tag of every call.
+/// The closed loop of case 1 with `probe` as the controller for `samples`
+/// samples; returns the phase tag of every call.
 fn run<F: Real>(
     mut probe: impl FnMut(Option<F>) -> Output<F, 2>,
+    samples: usize,
     scalar: &str,
     phases: &mut Vec<String>,
 ) {
@@ -44,7 +47,7 @@ fn run<F: Real>(
     let mut z = plant.initial_state();
     let mut rk = Rk4::new(4, 20);
     let mut was_exciting = true;
-    for k in 0..750usize {
+    for k in 0..samples {
         let time = k as f64 * t;
         let y = plant.output(&z);
         let meas = if time > 5.0 && k % 97 == 0 {
@@ -90,18 +93,30 @@ fn robust<F: Real>(t: f64) -> Settings<F> {
 fn main() {
     let mut phases = Vec::new();
     let mut c64 = ControllerR2M3::<f64>::new(&paper(0.02)).unwrap();
-    run(|y| ddfl_probe_step_f64(&mut c64, y), "f64", &mut phases);
+    run(
+        |y| ddfl_probe_step_f64(&mut c64, y),
+        750,
+        "f64",
+        &mut phases,
+    );
     let mut c32 = ControllerR2M3::<f32>::new(&paper(0.02)).unwrap();
-    run(|y| ddfl_probe_step_f32(&mut c32, y), "f32", &mut phases);
+    run(
+        |y| ddfl_probe_step_f32(&mut c32, y),
+        750,
+        "f32",
+        &mut phases,
+    );
     let mut r64 = ControllerR2M3::<f64>::new(&robust(0.02)).unwrap();
     run(
         |y| ddfl_probe_step_f64(&mut r64, y),
+        2250,
         "robust_f64",
         &mut phases,
     );
     let mut r32 = ControllerR2M3::<f32>::new(&robust(0.02)).unwrap();
     run(
         |y| ddfl_probe_step_f32(&mut r32, y),
+        2250,
         "robust_f32",
         &mut phases,
     );

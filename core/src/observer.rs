@@ -281,7 +281,7 @@ pub(crate) struct Observer<F, const N: usize> {
     pub(crate) lp2_sum: F,
     pub(crate) e2_sum: F,
     /// While the α drift follows the innovations ([`KAPPA_SLOW`]), the
-    /// samples into the current period, 1 ..= drift_period; 0 before.
+    /// samples left in the current period, drift_period ..= 1; 0 before.
     /// r_fast: the derived noise ratio, the fastest the steps go.
     pub(crate) period: u16,
     pub(crate) r_fast: F,
@@ -923,7 +923,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
                 self.lp = F::zero();
                 self.lp2_sum = F::zero();
                 self.e2_sum = F::zero();
-                self.period = 1;
+                self.period = om.drift_period;
             }
         }
         // Once: the count moves past the exploration time even where the
@@ -953,8 +953,8 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.lp = self.lp + om.lp_weight * (e - self.lp);
         self.lp2_sum = self.lp2_sum + self.lp * self.lp;
         self.e2_sum = self.e2_sum + e * e;
-        if self.period < om.drift_period {
-            self.period += 1;
+        if self.period > 1 {
+            self.period -= 1;
         } else {
             // One call site (drift_step is inlined): the direction first.
             let slower = self.lp2_sum < om.kappa_slow * self.e2_sum;
@@ -1017,7 +1017,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         }
         self.lp2_sum = F::zero();
         self.e2_sum = F::zero();
-        self.period = 1;
+        self.period = om.drift_period;
     }
 
     /// σₑ²·(P²·M + P·(1 − λ)): the IV estimate's variance (of ζ̂), plus the

@@ -138,7 +138,7 @@ fn step_once<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: usiz
 }
 
 /// Runs the probe for one shape (`robust`: robust mode with the declared
-/// sign and the prior [0.2, 20]); `timed(f)` runs `f` and returns its cost.
+/// sign, the prior [0.2, 20] and an exploration time of 4 s); `timed(f)` runs `f` and returns its cost.
 pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: usize>(
     l: Option<u16>,
     robust: bool,
@@ -166,6 +166,10 @@ pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: 
         s.beta_sign = Some(Sign::Positive);
         s.beta_min = c(0.2);
         s.beta_max = Some(c(20.0));
+        // The exploration time (by default 70/ω_c: 29 s here) ends at 4 s,
+        // so that two thirds of the running samples lie after it, in the
+        // steady state a firmware spends its hours in.
+        s.exploration_time = Some(c(4.0));
     }
     let Ok(mut ctl) = Controller::<F, RHO, N, M>::new(&s) else {
         return ProbeResult::default();
