@@ -12,15 +12,15 @@
 //! under test (measured with 5 seeds unless said; the 20-seed family table
 //! is docs/family.md):
 //! - the 1 kHz motor (α = −10·x₂ + 5·sin 4x₁, small near ξ = 0), σ = 1e-3:
-//!   2.5× the ADRC's at ω_o = 10 with the steps (2.5× over 20 seeds), 30×
-//!   with the derived filter alone (`KAPPA_SLOW` = 0); bound 8;
+//!   1.68× the ADRC's at ω_o = 10 with the steps (1.64× over 20 seeds),
+//!   30× with the derived filter alone (`KAPPA_SLOW` = 0); bound 7;
 //! - the gain step (α moves with its Van der Pol internal state), σ =
 //!   1e-3: 0.87× the ADRC's at ω_o = 20, 120× when the filter steps down
 //!   at every period (`KAPPA_SLOW` = ∞: no hold); bound 1.4;
 //! - the motor with a load oscillation 300·sin 15t added to α from
-//!   t = 20 s, after the steps have taken the filter down: 0.36× the ADRC's
-//!   at ω_o = 100 with the steps back up, 5.2× without them
-//!   (`KAPPA_FAST` = ∞); bound 1.4.
+//!   t = 20 s, after the steps have taken the filter down: 0.97× the ADRC's
+//!   at ω_o = 100 with the steps back up (0.78× over 20 seeds), 5.35×
+//!   without them (`KAPPA_FAST` = ∞); bound 1.4.
 use ddfl::sim::study::{Contender, Sensor, StudyScenario};
 use std::path::Path;
 
@@ -57,7 +57,7 @@ fn band_ratio(toml: &str, sigma: f64, omega_o: f64) -> f64 {
 #[test]
 fn the_filter_steps_down_where_alpha_moves_little() {
     let motor = scenario("scenarios/family/r2_motor_1khz.toml");
-    assert!(band_ratio(&motor, 1e-3, 10.0) <= 8.0);
+    assert!(band_ratio(&motor, 1e-3, 10.0) <= 7.0);
 }
 
 #[test]

@@ -77,7 +77,7 @@
 //! the derived α drift and β̂ accepted) the noise ratio r follows the
 //! innovations' low-frequency power κ̂ ([`LOW_BAND`]): one step of
 //! [`DRIFT_STEP`] per [`DRIFT_PERIOD`], slower while κ̂ < [`KAPPA_SLOW`]
-//! (α moves less than q assumes; down to a filter of the loop's own
+//! (α moves less than q assumes; down to a filter of 0.7 times the loop's
 //! bandwidth, [`FOLLOW_BANDWIDTH_MIN`]), faster while
 //! κ̂ > [`KAPPA_FAST`] (the filter lags what α does; up to the derived q).
 //! While slower the dither is off, so the IV's instrument dies out and β̂
@@ -192,16 +192,18 @@ const KAPPA_FAST: f64 = 0.5;
 /// innovations of the state the fast filter had agitated; docs/decisions.md).
 const DRIFT_STEP: f64 = 4.0;
 
-/// The slowest filter the steps go to, as its bandwidth in ω_c: the
-/// loop's own, below the derived α drift's floor [`FILTER_BANDWIDTH_MIN`].
-/// That floor keeps a filter started on a guess (the prior, the window's
-/// β̂) from feeding the loop's own α back slower than the loop; the steps
-/// go below it only on the innovations' evidence, with β̂ accepted, and
-/// come back up when κ̂ shows a lag. Lower, a disturbance above the slow
-/// filter's band that appears later hardly shows in the low-passed
-/// innovations, and the steps back up come late (the floors measured:
-/// docs/decisions.md, "Kept: the α drift follows the innovations").
-const FOLLOW_BANDWIDTH_MIN: f64 = 1.0;
+/// The slowest filter the steps go to, as its bandwidth in ω_c: 0.7·ω_c,
+/// below the derived α drift's floor [`FILTER_BANDWIDTH_MIN`]. That floor
+/// keeps a filter started on a guess (the prior, the window's β̂) from
+/// feeding the loop's own α back slower than the loop; the steps go below
+/// it only on the innovations' evidence, with β̂ accepted, and come back
+/// up when κ̂ shows a lag. Lower, a disturbance above the slow filter's
+/// band that appears later hardly shows in the low-passed innovations,
+/// and the steps back up come late (at 0.5·ω_c a load oscillation
+/// appearing after the steps was no better than an ADRC's; the floors
+/// measured: docs/decisions.md, "Kept: the α drift follows the
+/// innovations").
+const FOLLOW_BANDWIDTH_MIN: f64 = 0.7;
 
 /// (FILTER_BANDWIDTH_MIN/FOLLOW_BANDWIDTH_MIN)^{2N}: the steps' largest
 /// noise ratio per the derived floor's (N = ρ + 1 states).
