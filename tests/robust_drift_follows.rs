@@ -12,15 +12,22 @@
 //! under test (measured with 5 seeds unless said; the 20-seed family table
 //! is docs/family.md):
 //! - the 1 kHz motor (α = −10·x₂ + 5·sin 4x₁, small near ξ = 0), σ = 1e-3:
-//!   1.68× the ADRC's at ω_o = 10 with the steps (1.64× over 20 seeds),
+//!   1.67× the ADRC's at ω_o = 10 with the steps (1.64× over 20 seeds),
 //!   30× with the derived filter alone (`KAPPA_SLOW` = 0); bound 7;
 //! - the gain step (α moves with its Van der Pol internal state), σ =
 //!   1e-3: 0.87× the ADRC's at ω_o = 20, 120× when the filter steps down
 //!   at every period (`KAPPA_SLOW` = ∞: no hold); bound 1.4;
 //! - the motor with a load oscillation 300·sin 15t added to α from
-//!   t = 20 s, after the steps have taken the filter down: 0.97× the ADRC's
-//!   at ω_o = 100 with the steps back up (0.78× over 20 seeds), 5.35×
-//!   without them (`KAPPA_FAST` = ∞); bound 1.4.
+//!   t = 20 s, after the steps have taken the filter down: 0.37× the ADRC's
+//!   at ω_o = 100 with the steps back up (0.37× over 20 seeds), 4.78×
+//!   without them (`KAPPA_FAST` = ∞); bound 1.4;
+//! - the same load case, β̂'s error at the end against the motor's without
+//!   the load (the same seeds): the IV pauses while the filter is slower
+//!   than the derived one, so the load does not reach β̂: 1.03× (4.80 %
+//!   against 4.67 %), 35× without the pause (163 %; `iv_step` without its
+//!   `slow_filter` test; the band then 0.97×); bound 2, room for the
+//!   seeds' spread once the IV resumes.
+use ddfl::sim::metrics::Metrics;
 use ddfl::sim::study::{Contender, Sensor, StudyScenario};
 use std::path::Path;
 
@@ -34,18 +41,27 @@ fn scenario(file: &str) -> String {
     std::fs::read_to_string(root.join(file)).unwrap()
 }
 
+/// The runs of `who` at σ (in the file's y scale), seeds 1..=5; none may
+/// diverge.
+fn runs(sc: &StudyScenario, who: Contender, sigma: f64) -> Vec<Metrics> {
+    (1..=5)
+        .map(|seed| {
+            let m = sc.run(who, Sensor::Noise(sigma), seed, None).unwrap();
+            assert!(!m.diverged, "{who:?} seed {seed}");
+            m
+        })
+        .collect()
+}
+
 /// The median band of robust mode over that of ADRC (true b0, ω_o) at σ
 /// (in the file's y scale), seeds 1..=5.
 fn band_ratio(toml: &str, sigma: f64, omega_o: f64) -> f64 {
     let sc = StudyScenario::from_toml(toml).unwrap();
     let band = |who| {
         median(
-            (1..=5)
-                .map(|seed| {
-                    let m = sc.run(who, Sensor::Noise(sigma), seed, None).unwrap();
-                    assert!(!m.diverged, "{who:?} seed {seed}");
-                    m.xi_norm_max_last_third
-                })
+            runs(&sc, who, sigma)
+                .iter()
+                .map(|m| m.xi_norm_max_last_third)
                 .collect(),
         )
     };
@@ -66,8 +82,9 @@ fn the_filter_stops_stepping_down_where_alpha_moves() {
     assert!(band_ratio(&step, 1e-3, 20.0) <= 1.4);
 }
 
-#[test]
-fn the_filter_steps_back_up_when_alpha_starts_moving() {
+/// The motor with the load oscillation from t = 20 s (see the module's
+/// list).
+fn motor_load() -> String {
     let load = "300*sin(15*t)*min(1, max(0, (t - 20)*1e9))";
     let motor = scenario("scenarios/family/r2_motor_1khz.toml")
         .replace("name = \"r2_motor_1khz\"", "name = \"motor_load\"")
@@ -82,5 +99,29 @@ fn the_filter_steps_back_up_when_alpha_starts_moving() {
         );
     // Both replacements took (the plant and its α), and the longer run.
     assert!(motor.matches(load).count() == 2 && motor.contains("duration = 45.0"));
-    assert!(band_ratio(&motor, 1e-3, 100.0) <= 1.4);
+    motor
+}
+
+#[test]
+fn the_filter_steps_back_up_when_alpha_starts_moving() {
+    assert!(band_ratio(&motor_load(), 1e-3, 100.0) <= 1.4);
+}
+
+#[test]
+fn beta_holds_while_the_filter_is_slower() {
+    // The load appears while the filter is slower than the derived one:
+    // the IV pauses, and β̂ at the end is as good as on the same seeds
+    // without the load.
+    let error = |toml: &str| {
+        let sc = StudyScenario::from_toml(toml).unwrap();
+        median(
+            runs(&sc, Contender::Robust, 1e-3)
+                .iter()
+                .map(|m| ((m.beta_hat - m.beta_true) / m.beta_true).abs())
+                .collect(),
+        )
+    };
+    let ratio = error(&motor_load()) / error(&scenario("scenarios/family/r2_motor_1khz.toml"));
+    eprintln!("motor_load: β̂'s error {ratio:.2}× the motor's without the load");
+    assert!(ratio <= 2.0);
 }

@@ -80,11 +80,12 @@
 //! (α moves less than q assumes; down to a filter of 0.7 times the loop's
 //! bandwidth, [`FOLLOW_BANDWIDTH_MIN`]), faster while
 //! κ̂ > [`KAPPA_FAST`] (the filter lags what α does; up to the derived q).
-//! While slower the dither is off, so the IV's instrument dies out and β̂
-//! holds (a slower filter leaves α's response to the dither in the
-//! innovations, which would bias it). Fixed cost: a low-pass, two sums and
-//! a count per sample, a step (N² multiplies, the Riccati recursion
-//! re-converging) once per period at most.
+//! While slower the IV and its noise estimate pause and the dither is off:
+//! a slower filter leaves α's response to the dither, and any disturbance
+//! it lags, in the innovations, which would bias β̂ (docs/decisions.md,
+//! "The IV paused while the filter is slower"). Fixed cost: a low-pass,
+//! two sums and a count per sample, a step (N² multiplies, the Riccati
+//! recursion re-converging) once per period at most.
 //!
 //! **Output path.** As in paper mode the law is folded so that y(k)→u(k)
 //! is one subtraction and one multiply-add: u(k) = pre + w·(y(k) − ẑ₀⁻(k)).
@@ -289,6 +290,8 @@ pub(crate) struct Observer<F, const N: usize> {
     pub(crate) r_fast: F,
     /// P⁻₀₀ when the gain last settled: after an outage the prediction's
     /// variance exceeds [`OUTAGE_VARIANCE`] times it, and the IV pauses.
+    /// −∞ while the α drift follows the innovations with a filter slower
+    /// than the derived one, where the IV pauses too ([`Self::settled_p00`]).
     pub(crate) p00_settled: F,
     /// The standard error of β̂, tracked by one Newton step per sample.
     pub(crate) se: F,
@@ -894,7 +897,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
                 .all(|(a, b)| (*a - *b).fabs() <= tol * b.fabs());
             if settled || self.steps >= MAX_RICCATI_STEPS {
                 self.frozen = true;
-                self.p00_settled = self.p[0][0];
+                self.p00_settled = self.settled_p00();
             }
         }
         self.dither = d_next;
@@ -999,7 +1002,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         // A ratio at 0 (σ̂² at its floor of 0) has no step: c = 0/0 fails
         // the comparisons, as a non-finite one does.
         if c > F::zero() && c <= F::max_value() && c != F::one() {
-            // The dither serves the IV, which holds while the filter is
+            // The dither serves the IV, which pauses while the filter is
             // slower than the derived one: off there, back at the noise's
             // tail with the derived filter.
             self.tail = if r > self.r_fast {
@@ -1014,12 +1017,29 @@ impl<F: Real, const N: usize> Observer<F, N> {
             }
             self.unit = self.unit / c;
             self.r = r;
+            if r > self.r_fast {
+                self.p00_settled = F::neg_infinity();
+            }
             self.frozen = false;
             self.steps = 0;
         }
         self.lp2_sum = F::zero();
         self.e2_sum = F::zero();
         self.period = om.drift_period;
+    }
+
+    /// [`Self::p00_settled`] when the gain settles: P⁻₀₀, or −∞ while the α
+    /// drift follows the innovations with a filter slower than the derived
+    /// one (r > r_fast), so that the outage test pauses the IV there at no
+    /// cost per sample. A step slower sets −∞ at once; after a step back to
+    /// the derived filter the IV resumes when its gain has settled.
+    #[inline(always)]
+    fn settled_p00(&self) -> F {
+        if self.period != 0 && self.r > self.r_fast {
+            F::neg_infinity()
+        } else {
+            self.p[0][0]
+        }
     }
 
     /// σₑ²·(P²·M + P·(1 − λ)): the IV estimate's variance (of ζ̂), plus the
@@ -1052,15 +1072,17 @@ impl<F: Real, const N: usize> Observer<F, N> {
     /// s₀, instrument ζ = s_d,₀, pseudo-target e + ψ·ζ_f.
     #[inline(always)]
     fn iv_step(&mut self, om: &ObserverModel<F, N>, e: F) {
-        // After the exploration time the α drift follows the innovations
-        // (with the dither off while the filter is slower than the derived
-        // one, the instrument dies out and the IV below holds its β̂).
+        // After the exploration time the α drift follows the innovations.
         if self.period != 0 {
             self.drift_follow(om, e);
         }
-        // After an outage the innovations carry the outage's model error,
-        // not β: the IV (and its noise estimate) pause until the filter has
-        // caught up.
+        // While the filter is slower than the derived one the innovations
+        // carry what it lags (α's response to the dither, a disturbance),
+        // and after an outage the outage's model error, not β: the IV (and
+        // its noise estimate, which the gate reads: an inflated one would
+        // let β̂ go and bring the full dither back) pause. Both in one
+        // test: after an outage P⁻₀₀ is above its settled value, and while
+        // the filter is slower that value is −∞ (`settled_p00`).
         if self.p[0][0] > F::from_f64(OUTAGE_VARIANCE) * self.p00_settled {
             return;
         }
