@@ -23,7 +23,7 @@
 //!   without them (`KAPPA_FAST` = ∞); bound 1.4;
 //! - the same load case, β̂'s error at the end against the motor's without
 //!   the load (the same seeds): the IV pauses while the filter is slower
-//!   than the derived one, so the load does not reach β̂: 1.03× (4.80 %
+//!   than the derived one, so the load does not reach β̂: 1.02× (4.78 %
 //!   against 4.67 %), 35× without the pause (163 %; `iv_step` without its
 //!   `slow_filter` test; the band then 0.97×); bound 2, room for the
 //!   seeds' spread once the IV resumes.

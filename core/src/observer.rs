@@ -183,8 +183,9 @@ const LOW_BAND: f64 = 0.2;
 /// derived q), held between. The thresholds separate, on the family, the
 /// plants whose band the derived filter served from those it made too
 /// fast, and a filter too slow for what α does (the measurements:
-/// docs/decisions.md, "Kept: the α drift follows the innovations").
-const KAPPA_SLOW: f64 = 0.1;
+/// docs/decisions.md, "Kept: the α drift follows the innovations"; 0.2
+/// rather than 0.1 since the IV pauses while the filter is slower).
+const KAPPA_SLOW: f64 = 0.2;
 const KAPPA_FAST: f64 = 0.5;
 
 /// The step of the noise ratio (×4: the filter's bandwidth by 4^{1/(2ρ+2)},
