@@ -12,20 +12,20 @@
 //! under test (measured with 5 seeds unless said; the 20-seed family table
 //! is docs/family.md):
 //! - the 1 kHz motor (α = −10·x₂ + 5·sin 4x₁, small near ξ = 0), σ = 1e-3:
-//!   1.67× the ADRC's at ω_o = 10 with the steps (1.64× over 20 seeds),
-//!   30× with the derived filter alone (`KAPPA_SLOW` = 0); bound 7;
+//!   0.74× the ADRC's at ω_o = 10 with the steps (0.68× over 20 seeds),
+//!   30× with the derived filter alone (`KAPPA_SLOW` = 0); bound 5;
 //! - the gain step (α moves with its Van der Pol internal state), σ =
 //!   1e-3: 0.87× the ADRC's at ω_o = 20, 120× when the filter steps down
 //!   at every period (`KAPPA_SLOW` = ∞: no hold); bound 1.4;
 //! - the motor with a load oscillation 300·sin 15t added to α from
-//!   t = 20 s, after the steps have taken the filter down: 0.37× the ADRC's
-//!   at ω_o = 100 with the steps back up (0.37× over 20 seeds), 4.78×
+//!   t = 20 s, after the steps have taken the filter down: 0.47× the ADRC's
+//!   at ω_o = 100 with the steps back up (0.47× over 20 seeds), 5.14×
 //!   without them (`KAPPA_FAST` = ∞); bound 1.4;
 //! - the same load case, β̂'s error at the end against the motor's without
 //!   the load (the same seeds): the IV pauses while the filter is slower
-//!   than the derived one, so the load does not reach β̂: 1.02× (4.78 %
-//!   against 4.67 %), 35× without the pause (163 %; `iv_step` without its
-//!   `slow_filter` test; the band then 0.97×); bound 2, room for the
+//!   than the derived one, so the load does not reach β̂: 1.03× (median
+//!   of 5 seeds), 66× without the pause (`settled_p00` never −∞; the
+//!   band then 2.59×, failing the check above); bound 2, room for the
 //!   seeds' spread once the IV resumes.
 use ddfl::sim::metrics::Metrics;
 use ddfl::sim::study::{Contender, Sensor, StudyScenario};
@@ -73,7 +73,7 @@ fn band_ratio(toml: &str, sigma: f64, omega_o: f64) -> f64 {
 #[test]
 fn the_filter_steps_down_where_alpha_moves_little() {
     let motor = scenario("scenarios/family/r2_motor_1khz.toml");
-    assert!(band_ratio(&motor, 1e-3, 10.0) <= 7.0);
+    assert!(band_ratio(&motor, 1e-3, 10.0) <= 5.0);
 }
 
 #[test]

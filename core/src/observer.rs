@@ -77,7 +77,7 @@
 //! the derived α drift and β̂ accepted) the noise ratio r follows the
 //! innovations' low-frequency power κ̂ ([`LOW_BAND`]): one step of
 //! [`DRIFT_STEP`] per [`DRIFT_PERIOD`], slower while κ̂ < [`KAPPA_SLOW`]
-//! (α moves less than q assumes; down to a filter of 0.7 times the loop's
+//! (α moves less than q assumes; down to a filter of 0.35 times the loop's
 //! bandwidth, [`FOLLOW_BANDWIDTH_MIN`]), faster while
 //! κ̂ > [`KAPPA_FAST`] (the filter lags what α does; up to the derived q).
 //! While slower the IV and its noise estimate pause and the dither is off:
@@ -194,18 +194,20 @@ const KAPPA_FAST: f64 = 0.5;
 /// innovations of the state the fast filter had agitated; docs/decisions.md).
 const DRIFT_STEP: f64 = 4.0;
 
-/// The slowest filter the steps go to, as its bandwidth in ω_c: 0.7·ω_c,
+/// The slowest filter the steps go to, as its bandwidth in ω_c: 0.35·ω_c,
 /// below the derived α drift's floor [`FILTER_BANDWIDTH_MIN`]. That floor
 /// keeps a filter started on a guess (the prior, the window's β̂) from
 /// feeding the loop's own α back slower than the loop; the steps go below
 /// it only on the innovations' evidence, with β̂ accepted, and come back
-/// up when κ̂ shows a lag. Lower, a disturbance above the slow filter's
-/// band that appears later hardly shows in the low-passed innovations,
-/// and the steps back up come late (at 0.5·ω_c a load oscillation
-/// appearing after the steps was no better than an ADRC's; the floors
-/// measured: docs/decisions.md, "Kept: the α drift follows the
+/// up when κ̂ shows a lag. A disturbance that appears after the steps
+/// down shows late in the low-passed innovations, the lower the floor the
+/// later: with the IV paused while the filter is slower it costs the band,
+/// not β̂, and the loads measured at 0.35·ω_c (sinusoids at 3, 15 and
+/// 50 rad/s, 3× the input's authority) stay within the best ADRC's at
+/// σ ≤ 1e-3; 0.25·ω_c bought the family little more and took them
+/// towards it (docs/decisions.md, "Kept: the α drift follows the
 /// innovations").
-const FOLLOW_BANDWIDTH_MIN: f64 = 0.7;
+const FOLLOW_BANDWIDTH_MIN: f64 = 0.35;
 
 /// (FILTER_BANDWIDTH_MIN/FOLLOW_BANDWIDTH_MIN)^{2N}: the steps' largest
 /// noise ratio per the derived floor's (N = ρ + 1 states).
