@@ -1005,10 +1005,11 @@ impl<F: Real, const N: usize> Observer<F, N> {
         // A ratio at 0 (σ̂² at its floor of 0) has no step: c = 0/0 fails
         // the comparisons, as a non-finite one does.
         if c > F::zero() && c <= F::max_value() && c != F::one() {
-            // The dither serves the IV, which pauses while the filter is
-            // slower than the derived one: off there, back at the noise's
-            // tail with the derived filter.
-            self.tail = if r > self.r_fast {
+            // The IV pauses while the filter is slower than the derived
+            // one (P⁻₀₀ settled at −∞, below), and the dither that serves it
+            // is off there, back at the noise's tail with the derived filter.
+            let below_derived = r > self.r_fast;
+            self.tail = if below_derived {
                 F::zero()
             } else {
                 Self::noise_tail(om, self.r * self.unit, self.beta_law)
@@ -1020,7 +1021,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             }
             self.unit = self.unit / c;
             self.r = r;
-            if r > self.r_fast {
+            if below_derived {
                 self.p00_settled = F::neg_infinity();
             }
             self.frozen = false;

@@ -138,7 +138,8 @@ fn step_once<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: usiz
 }
 
 /// Runs the probe for one shape (`robust`: robust mode with the declared
-/// sign, the prior [0.2, 20] and an exploration time of 4 s); `timed(f)` runs `f` and returns its cost.
+/// sign, the prior [0.2, 20] and an exploration time of 4 s); `timed(f)`
+/// runs `f` and returns its cost.
 pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: usize>(
     l: Option<u16>,
     robust: bool,
