@@ -14,9 +14,11 @@
 # "size" (opt-level "s", no vsqrt: the crate without unsafe) on the M4F.
 # --check: also exit 1 unless the speed build's f32 rho = 2, m = 3 (the
 # paper's shape) meets the targets, in thumb instructions per call (max over
-# the calls): running <= 250, excitation <= 1000, every phase <= 1500. The
-# limits can be overridden (to see the check fail) with
-# DDFL_TARGET_LIMITS="running=250,excitation=1000,all=1500".
+# the calls): running <= 250, excitation <= 1000, every phase <= 1500; and
+# the same shape in robust mode (issue 21's targets, on both streams):
+# running median <= 450 and max <= 650, every phase <= 1500. The limits can
+# be overridden (to see the check fail) with
+# DDFL_TARGET_LIMITS="running=250,excitation=1000,all=1500,robust_median=450,robust_max=650".
 # --json FILE: {"<shape>": {"<phase>": {"max": N, "median": N}, ...},
 # "bit_identical": bool, "stack_bytes": N} with shapes named like the
 # benches (f32_r2_m3) and phases excitation, handover, running, fault, all
@@ -62,11 +64,13 @@ elf() { echo "$target_dir/$1/thumbv7em-none-eabihf/release/ddfl-target"; }
 speed="$(qemu mps2-an386 cortex-m4 "$(elf speed)")
 $(qemu mps2-an500 cortex-m7 "$(elf m7)")"
 size=$(qemu mps2-an386 cortex-m4 "$(elf size)")
-python3 - "$host" "$speed" "$size" "$json" "$check" "${DDFL_TARGET_LIMITS:-running=250,excitation=1000,all=1500}" "$markdown" <<'PY'
+python3 - "$host" "$speed" "$size" "$json" "$check" "${DDFL_TARGET_LIMITS:-running=250,excitation=1000,all=1500,robust_median=450,robust_max=650}" "$markdown" <<'PY'
 import contextlib, io, json, re, sys
 host, speed, size, out, check, limits, markdown = sys.argv[1:8]
 hosts = dict(re.findall(r"shape ([\w:]+) hash (\w+) samples", host))
-limits = {k: int(v) for k, v in (kv.split("=") for kv in limits.split(","))}
+# The defaults, with the given ones over them (a partial override keeps the rest).
+limits = {"running": 250, "excitation": 1000, "all": 1500, "robust_median": 450, "robust_max": 650} | {
+    k: int(v) for k, v in (kv.split("=") for kv in limits.split(","))}
 
 def parse(target, label):
     """Prints the table of one build; returns (doc, identical)."""
@@ -126,11 +130,18 @@ if markdown == "1":
 print(f"\nall shapes of all builds bit-identical: {'yes' if identical else 'NO'}")
 failed = []
 if check == "1":
-    for shape in ("f32_r2_m3:chain", "f32_r2_m3:case1"):
-        for phase, limit in limits.items():
-            got = doc.get(shape, {}).get(phase, {}).get("max")
+    # (shapes, phase, statistic, limit key): the paper's shape, then robust mode.
+    checks = [(("f32_r2_m3:chain", "f32_r2_m3:case1"), ph, "max", ph)
+              for ph in ("running", "excitation", "all")]
+    checks += [(("f32_r2_m3_robust:chain", "f32_r2_m3_robust:case1"), ph, stat, key)
+               for ph, stat, key in (("running", "median", "robust_median"),
+                                     ("running", "max", "robust_max"), ("all", "max", "all"))]
+    for shapes, phase, stat, key in checks:
+        limit = limits[key]
+        for shape in shapes:
+            got = doc.get(shape, {}).get(phase, {}).get(stat)
             if got is None or got > limit:
-                failed.append(f"{shape} {phase}: {got} > {limit}")
+                failed.append(f"{shape} {phase} {stat}: {got} > {limit}")
     print("targets (" + ", ".join(f"{k} <= {v}" for k, v in limits.items()) + "): "
           + ("met" if not failed else "MISSED: " + "; ".join(failed)))
 def by_shape(streams):

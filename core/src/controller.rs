@@ -139,8 +139,10 @@ pub(crate) struct State<F, const N: usize, const M: usize> {
     /// Last applied u.
     u_last: F,
     diagnostics: Diagnostics,
-    /// Robust mode: the filter turned non-finite; the next update starts it
-    /// afresh.
+    /// Robust mode: the next update starts the filter — from
+    /// `observer_start` after the hand-over, or afresh after the filter
+    /// turned non-finite. One flag, so that the running phase's dispatch
+    /// tests one byte.
     observer_restart: bool,
     /// Robust mode: the start of the filter, certified at the hand-over
     /// and applied by the next update (the two costs fall on two samples).
@@ -276,17 +278,22 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             return self.state.u_last;
         }
         let (wanted, _, _) = self.decide(self.classify(y));
-        self.limited(wanted)
+        self.limited(wanted).0
     }
 
+    /// A non-finite y is `NonFinite`, a finite one outside the bounds
+    /// `Implausible`. The plausible case is tested first, as one chain of
+    /// comparisons (a NaN fails the first), and the fault is told apart
+    /// only off that path.
     #[inline(always)]
     fn classify(&self, y: F) -> Result<F, SampleFault> {
-        if !y.is_finite() {
-            Err(SampleFault::NonFinite)
-        } else if !(y >= self.config.bounds.y_min && y <= self.config.bounds.y_max) {
-            Err(SampleFault::Implausible)
-        } else {
+        let b = &self.config.bounds;
+        if y >= b.y_min && y <= b.y_max && y.is_finite() {
             Ok(y)
+        } else if !y.is_finite() {
+            Err(SampleFault::NonFinite)
+        } else {
+            Err(SampleFault::Implausible)
         }
     }
 
@@ -333,9 +340,11 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         (wanted, fault, y)
     }
 
-    /// Clamps to the limits and the rate limit around the last applied u.
+    /// Clamps to the limits and the rate limit around the last applied u;
+    /// the flag says whether it clamped (the branch taken, not a second
+    /// comparison).
     #[inline(always)]
-    fn limited(&self, u: F) -> F {
+    fn limited(&self, u: F) -> (F, bool) {
         // `u` and `u_last` are finite here; plain comparisons (not the
         // NaN-aware max/min) keep this path short.
         let lim = &self.config.limits;
@@ -346,11 +355,11 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         let lo = if a > lim.u_min { a } else { lim.u_min };
         let hi = if b < lim.u_max { b } else { lim.u_max };
         if u < lo {
-            lo
+            (lo, true)
         } else if u > hi {
-            hi
+            (hi, true)
         } else {
-            u
+            (u, false)
         }
     }
 
@@ -366,8 +375,8 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             Some(_) => d.rejected = d.rejected.saturating_add(1),
             None => {}
         }
-        let u = self.limited(wanted);
-        if u != wanted {
+        let (u, saturated) = self.limited(wanted);
+        if saturated {
             self.state.diagnostics.saturated = self.state.diagnostics.saturated.saturating_add(1);
         }
         self.state.u_last = u;
@@ -393,11 +402,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         // caller's frame holds no copy of it.
         match self.state.stage {
             Stage::Running(_) => self.update_running(),
-            Stage::Observing(_)
-                if self.state.observer_restart || self.state.observer_start.is_some() =>
-            {
-                self.restart_observer()
-            }
+            Stage::Observing(_) if self.state.observer_restart => self.restart_observer(),
             Stage::Observing(_) => self.update_observing(),
             Stage::Exciting { complete: true, .. } => self.hand_over(),
             _ => self.update_identifying(),
@@ -459,9 +464,9 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         let mut estimate = None;
         let y = if fault.is_none() { p.y } else { None };
         // The filter carries the past: the window is not kept up to date
-        // in this phase (a restart of the excitation starts it afresh, a
+        // in this phase (its run of valid samples was cleared when the
+        // filter started; a restart of the excitation starts it afresh, a
         // restart of the filter from the current output alone).
-        self.state.window.valid_run = 0;
         if let Stage::Observing(o) = &mut self.state.stage {
             let om = &self.config.observer;
             let d_next = match self.config.dither {
@@ -526,6 +531,10 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
             });
             o.init(om, &self.config.model, &self.state.window, start, (&q, c));
         }
+        // The running phase does not keep the window up to date (it is not
+        // pushed there): its run of valid samples ends here, once, so that a
+        // later restart starts from the current output alone.
+        self.state.window.valid_run = 0;
         Output {
             u: p.u,
             phase: Phase::Running,
@@ -656,6 +665,7 @@ impl<F: Real, const RHO: usize, const N: usize, const M: usize> Controller<F, RH
         if self.config.beta_prior.is_some() {
             Stage::enter_observing(&mut self.state.stage);
             self.state.observer_start = Some(self.robust_start(beta_hat));
+            self.state.observer_restart = true;
             return;
         }
         let (q, c) = law_coefficients(&self.config, beta_hat);

@@ -241,6 +241,28 @@ const OUTAGE_VARIANCE: f64 = 100.0;
 /// The IV recursion's samples before its β̂ may be accepted.
 const MIN_IV_SAMPLES: u16 = 50;
 
+/// The sample count after which 1/(s + 2) ≤ `one_minus_lambda` in F for
+/// every s (`Observer::seen`, 0..=65,535): s* − 1 for the first such s*,
+/// 0 when s* = 0 (seen = 0 then takes the exact path, which gives the same
+/// weight), 65,535 when there is none (the exact path always). 1/(s + 2)
+/// rounded is non-increasing in s (s + 2 ≤ 65,537 is exact in f32 and
+/// f64), so a bisection (17 steps, once, at construction) finds s*.
+fn full_memory_after<F: Real>(one_minus_lambda: F) -> u16 {
+    let reached = |s: u32| !(F::one() / F::from_u32(s + 2) > one_minus_lambda);
+    // The first s in 0..65,536 with reached(s), or 65,536: invariant
+    // !reached(lo − 1) (or lo = 0), reached(hi) (or hi = 65,536).
+    let (mut lo, mut hi) = (0u32, 65_536u32);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if reached(mid) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    u16::try_from(lo.saturating_sub(1)).unwrap_or(u16::MAX)
+}
+
 /// The robust mode's running estimator and law.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Observer<F, const N: usize> {
@@ -346,6 +368,10 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     r_max: F,
     /// 1 − λ, λ the IV's forgetting factor at the full dither.
     pub(crate) one_minus_lambda: F,
+    /// The sample count after which σₑ²'s weight max(1/(seen + 2), 1 − λ)
+    /// is 1 − λ: the steady state (`seen` above it) skips the division
+    /// ([`full_memory_after`]).
+    pub(crate) full_memory_after: u16,
     /// sign·(1 − SLEW) and sign·(1 + SLEW): the law's β may move by SLEW
     /// relative per sample.
     pub(crate) slew_down: F,
@@ -473,6 +499,7 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
                 F::infinity()
             },
             one_minus_lambda: F::from_f64(1.0 - lambda),
+            full_memory_after: full_memory_after(F::from_f64(1.0 - lambda)),
             den_floor: F::epsilon() * F::from_f64(lambda),
             gain_tolerance: F::epsilon().root(),
             inv_t_rho2: F::from_f64(libm::pow(t, -2.0 * rho as f64)),
@@ -1119,11 +1146,15 @@ impl<F: Real, const N: usize> Observer<F, N> {
         // understated the start transient's innovations by orders of
         // magnitude (docs/decisions.md, "The law on the IV's confidence
         // interval").
-        let we = F::one() / F::from_u32(u32::from(self.seen) + 2);
-        let we = if we > om.one_minus_lambda {
-            we
-        } else {
+        let we = if self.seen > om.full_memory_after {
             om.one_minus_lambda
+        } else {
+            let we = F::one() / F::from_u32(u32::from(self.seen) + 2);
+            if we > om.one_minus_lambda {
+                we
+            } else {
+                om.one_minus_lambda
+            }
         };
         self.e2 = self.e2 + we * (e_norm - self.e2);
         if self.seen <= om.exploration_samples {
@@ -1325,5 +1356,58 @@ impl<F: Real, const N: usize> Observer<F, N> {
             *xi = *xi * *s;
         }
         x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::full_memory_after;
+
+    /// The weight max(1/(s + 2), 1 − λ) as `Observer::iv_step` takes it, by
+    /// the threshold, against the division at every s in 0..=65,535.
+    fn check<F: crate::Real>(one_minus_lambda: F) {
+        let after = full_memory_after(one_minus_lambda);
+        for s in 0..=u16::MAX {
+            let exact = {
+                let we = F::one() / F::from_u32(u32::from(s) + 2);
+                if we > one_minus_lambda {
+                    we
+                } else {
+                    one_minus_lambda
+                }
+            };
+            if s > after {
+                assert_eq!(exact, one_minus_lambda, "s = {s}, after = {after}");
+            }
+        }
+        // The threshold is the last s whose division exceeds 1 − λ (not a
+        // later one: the steady state reaches the cheap path at once).
+        if after > 0 && after < u16::MAX {
+            let we = F::one() / F::from_u32(u32::from(after) + 2);
+            assert!(we > one_minus_lambda, "after = {after}");
+        }
+    }
+
+    #[test]
+    fn full_memory_threshold_is_exact() {
+        // 1 − λ = T/forgetting_time: the probe's 0.005, the defaults' range,
+        // exact reciprocals (1/64, 1/100), one below 1/65,537 (never
+        // reached), and near 1/2.
+        for x in [
+            0.005,
+            1.0 / 64.0,
+            0.01,
+            1e-3,
+            3.7e-4,
+            1.0 / 65_537.5,
+            1e-6,
+            0.49,
+            0.5,
+        ] {
+            check::<f64>(x);
+            check::<f32>(x as f32);
+        }
+        assert_eq!(full_memory_after(1e-6f64), u16::MAX);
+        assert_eq!(full_memory_after(0.01f64), 97);
     }
 }

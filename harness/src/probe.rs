@@ -138,8 +138,8 @@ fn step_once<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: usiz
 }
 
 /// Runs the probe for one shape (`robust`: robust mode with the declared
-/// sign, the prior [0.2, 20] and an exploration time of 4 s); `timed(f)`
-/// runs `f` and returns its cost.
+/// sign, the prior [0.2, 20], and an exploration and a forgetting time of
+/// 4 s); `timed(f)` runs `f` and returns its cost.
 pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: usize>(
     l: Option<u16>,
     robust: bool,
@@ -169,8 +169,11 @@ pub fn run_probe<F: ddfl_core::Real, const RHO: usize, const N: usize, const M: 
         s.beta_max = Some(c(20.0));
         // The exploration time (by default 70/ω_c: 29 s here) ends at 4 s,
         // so that two thirds of the running samples lie after it, in the
-        // steady state a firmware spends its hours in.
+        // steady state a firmware spends its hours in; so does the IV's
+        // memory (by default 270/ω_c: 110 s), whose warm-up (σₑ²'s mean
+        // over the samples seen, a division per sample) ends with it.
         s.exploration_time = Some(c(4.0));
+        s.forgetting_time = Some(c(4.0));
     }
     let Ok(mut ctl) = Controller::<F, RHO, N, M>::new(&s) else {
         return ProbeResult::default();
