@@ -8,7 +8,9 @@
 # code <= 13.5 KiB .text at opt-level "s" (8 KiB before robust mode, whose
 # Kalman filter and closed-loop estimator add 4.8 KiB, 13 KiB before its α
 # drift followed the innovations, +0.4 KiB: docs/performance.md),
-# and the f32 rho = 1 and 2 step stack <= 256 bytes in every phase (rho = 3
+# and the f32 rho = 1 and 2 step stack <= 264 bytes in every phase (256
+# until robust mode's law followed a precise beta-hat: its flag grew the
+# running frame by 8 B in the C ABI's f32 rho = 2 build; rho = 3
 # is reported). CI runs it.
 # Needs: rustup target add thumbv7em-none-eabihf (stable and nightly),
 #        rustup component add llvm-tools.
@@ -149,7 +151,7 @@ print("| entry point | worst case (any phase) | excitation + running (no hand-ov
 print("|---|---|---|---|")
 for e in entries:
     cells = [worst(e)[0], worst(e, skip=HANDOVER)[0], worst(e, skip=IDENT)[0]]
-    fail = fail or (("f32_r1" in e or "f32_r2" in e or e == "TIM2") and cells[0] > 256)
+    fail = fail or (("f32_r1" in e or "f32_r2" in e or e == "TIM2") and cells[0] > 264)
     print(f"| `{e}` | " + " | ".join(f"{c} B" for c in cells) + " |")
 print()
 for entry in [e for e in entries if e in ("ddfl_f32_r2_step", "ddfl_f32_r3_step", "ddfl_f32_r3_m12_step", "TIM2")]:
@@ -175,6 +177,6 @@ PY
 analyse "C ABI staticlib (ffi/, libddfl_ffi.a)" "$work/ss/$tgt/release/libddfl_ffi.a" $steps
 analyse "Rust firmware example (ffi/examples/firmware.rs, libfirmware.a): TIM2 handler through Shared" "$work/ss/$tgt/release/examples/libfirmware.a" TIM2
 if [ "$check" = 1 ] && [ "$failed" = 1 ]; then
-    echo "footprint check FAILED: a firmware target (13.5 KiB .text, 256 B f32 rho = 1, 2 step stack, complete call graph) is missed" >&2
+    echo "footprint check FAILED: a firmware target (13.5 KiB .text, 264 B f32 rho = 1, 2 step stack, complete call graph) is missed" >&2
     exit 1
 fi

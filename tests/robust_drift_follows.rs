@@ -27,6 +27,10 @@
 //!   of 5 seeds), 66× without the pause (`settled_p00` never −∞; the
 //!   band then 2.59×, failing the check above); bound 2, room for the
 //!   seeds' spread once the IV resumes.
+//! - the motor with a constant load (α + 300 from t = 20 s), σ = 1e-3:
+//!   0.73× the ADRC's at ω_o = 10 with the law's β on β̂ once β̂ is
+//!   precise (`PRECISE_SE`), 3.23× with the law on its upper bound
+//!   (`PRECISE_SE` = 0: the offset); bound 1.5.
 use ddfl::sim::metrics::Metrics;
 use ddfl::sim::study::{Contender, Sensor, StudyScenario};
 use std::path::Path;
@@ -85,7 +89,11 @@ fn the_filter_stops_stepping_down_where_alpha_moves() {
 /// The motor with the load oscillation from t = 20 s (see the module's
 /// list).
 fn motor_load() -> String {
-    let load = "300*sin(15*t)*min(1, max(0, (t - 20)*1e9))";
+    motor_with("300*sin(15*t)*min(1, max(0, (t - 20)*1e9))")
+}
+
+/// The motor with `load` added to α, 45 s.
+fn motor_with(load: &str) -> String {
     let motor = scenario("scenarios/family/r2_motor_1khz.toml")
         .replace("name = \"r2_motor_1khz\"", "name = \"motor_load\"")
         .replace("duration = 30.0", "duration = 45.0")
@@ -124,4 +132,13 @@ fn beta_holds_while_the_filter_is_slower() {
     let ratio = error(&motor_load()) / error(&scenario("scenarios/family/r2_motor_1khz.toml"));
     eprintln!("motor_load: β̂'s error {ratio:.2}× the motor's without the load");
     assert!(ratio <= 2.0);
+}
+
+#[test]
+fn a_constant_load_leaves_no_offset() {
+    // A step of α from t = 20 s: the law's β follows β̂ once it is
+    // precise, so that the law cancels the filter's α̂ in full; with its
+    // upper bound β̂ + SE instead, y settles at (β_f − β_law)/β·α/|K₀|.
+    let step = motor_with("300*min(1, max(0, (t - 20)*1e9))");
+    assert!(band_ratio(&step, 1e-3, 10.0) <= 1.5);
 }

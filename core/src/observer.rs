@@ -59,7 +59,9 @@
 //! samples seen) and lies in the prior, ζ_f moves towards ζ̂ by [`SLEW`] of
 //! the way per sample and β_law towards the upper confidence bound
 //! β̂ + [`LAW_UCB`]·SE (clamped into [β_min, β_max]; over-estimating β is
-//! the safe side) by at most [`SLEW`] relative per sample. Before that,
+//! the safe side; towards β̂ itself once SE < [`PRECISE_SE`]·β̂, where the
+//! margin is small and a β_law ≠ β_f would leave a constant α as an
+//! offset) by at most [`SLEW`] relative per sample. Before that,
 //! from the IV's [`MIN_IV_SAMPLES`]th sample, the unaccepted β̂ still
 //! bounds β: β_f moves into β̂ ± [`FILTER_BOUND`]·SE and β_law towards the
 //! upper bound, but not below β_f — with β_law ≥ β_f the law's quasi-static
@@ -131,6 +133,17 @@ const START_UCB: f64 = 2.0;
 
 /// Standard errors above the IV's β̂ that the law's β follows.
 const LAW_UCB: f64 = 1.0;
+
+/// The relative standard error of an accepted β̂ below which the law's β
+/// follows β̂ itself rather than its upper bound β̂ + LAW_UCB·SE: with the
+/// law's β ≠ the filter's β_f the law cancels the filter's α̂ by the share
+/// β_f/β_law, and a constant α leaves y at (β_f − β_law)/β·α/|K₀| (an
+/// ADRC's integrator cancels it). Tested once per α-drift period
+/// ([`Observer::precise`]); below it the margin the bound buys is at most
+/// this share of β. Dimensionless; measured, with the alternative of
+/// moving β_f instead (at 0.03, 0.05 and 0.1), in docs/decisions.md ("β_law
+/// on a precise β̂").
+const PRECISE_SE: f64 = 0.05;
 
 /// The half-width, in standard errors, of the confidence interval around
 /// an unaccepted β̂ into which the filter's β_f is moved. One SE, not two:
@@ -277,6 +290,10 @@ pub(crate) struct Observer<F, const N: usize> {
     pub(crate) unit: F,
     pub(crate) steps: u16,
     pub(crate) frozen: bool,
+    /// β̂'s standard error below [`PRECISE_SE`] of β̂ at the last α-drift
+    /// period's end (false before the α drift follows the innovations):
+    /// the law's β then follows β̂.
+    pub(crate) precise: bool,
     /// ζ̂ = T^ρ·β̂: the IV estimate; ζ_f: the value the filter predicts with.
     pub(crate) zeta: F,
     pub(crate) zeta_f: F,
@@ -695,6 +712,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             unit: z,
             steps: 0,
             frozen: false,
+            precise: false,
             zeta: z,
             zeta_f: z,
             piv: z,
@@ -757,6 +775,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.unit = unit;
         self.steps = 0;
         self.frozen = false;
+        self.precise = false;
         self.m = z;
         self.s = [[z; 2]; N];
         self.zd = [z; N];
@@ -1057,6 +1076,9 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.lp2_sum = F::zero();
         self.e2_sum = F::zero();
         self.period = om.drift_period;
+        // Once per period: is β̂ precise enough for the law to drop its
+        // margin ([`PRECISE_SE`])? SE < c·|β̂| (a NaN fails).
+        self.precise = self.se < F::from_f64(PRECISE_SE) * (self.zeta * om.sign_inv_t_rho);
     }
 
     /// [`Self::p00_settled`] when the gain settles: P⁻₀₀, or −∞ while the α
@@ -1182,7 +1204,9 @@ impl<F: Real, const N: usize> Observer<F, N> {
     /// The gate and the law's β, from the IV's [`MIN_IV_SAMPLES`]th sample
     /// on. While β̂ fixes the declared sign by [`ACCEPT_STANDARD_ERRORS`]
     /// and lies in the prior (accepted), ζ_f moves towards ζ̂ and the law's
-    /// β towards the upper confidence bound β̂ + [`LAW_UCB`]·SE. While it
+    /// β towards the upper confidence bound β̂ + [`LAW_UCB`]·SE (towards β̂
+    /// itself while β̂ is precise, [`PRECISE_SE`]: the law then cancels
+    /// the filter's α̂ in full). While it
     /// does not, β̂ still bounds β: the filter's β_f moves into the interval
     /// β̂ ± [`FILTER_BOUND`]·SE (within the prior) where it lies outside,
     /// and the law's β towards the larger of that upper bound and β_f.
@@ -1221,7 +1245,11 @@ impl<F: Real, const N: usize> Observer<F, N> {
             } else {
                 scale
             };
-            ucb
+            if self.precise {
+                beta
+            } else {
+                ucb
+            }
         } else {
             self.dither_scale = F::one();
             // β_f towards the interval β̂ ± FILTER_BOUND·SE: up to its

@@ -132,9 +132,9 @@ int32_t ddfl_f64_config_default(ddfl_config_f64 *cfg, double sample_period);
 /* Controller storage and functions, one set per variant.
  * step and step_missed are bounded (no data-dependent loop, no allocation,
  * no panic) and safe to call from an interrupt. Worst-case stack on a
- * Cortex-M4F (thumbv7em-none-eabihf, release): 224 / 248 / 504 / 272 bytes
+ * Cortex-M4F (thumbv7em-none-eabihf, release): 224 / 264 / 304 / 304 bytes
  * for the f32 rho = 1 / 2 / 3 / 3 with m = 12 variants
- * (`bash scripts/footprint.sh`, rho = 1 and 2 checked in CI against 256).
+ * (`bash scripts/footprint.sh`, rho = 1 and 2 checked in CI against 264).
  * The f64 variants use software double precision there. */
 #define DDFL_VARIANT(NAME, F, CFG, STATUS, SIZE)                               \
     typedef struct NAME { _Alignas(8) unsigned char opaque[SIZE]; } NAME;      \

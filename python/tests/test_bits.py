@@ -24,11 +24,17 @@ def fnv(h, data):
 def probe(repo, scalar, robust):
     """harness/src/probe.rs's run_probe for ρ = 2, m = 3 on the recorded
     stream: K from the poles −2, −3, y bounds ±10, l = 8 (paper) or robust
-    mode with the prior [0.2, 20] and an exploration time of 4 s."""
+    mode with the prior [0.2, 20] and an exploration and a forgetting time
+    of 4 s."""
     settings = dict(T=0.02, gains=[-6.0, -5.0], y_min=-10.0, y_max=10.0)
     if robust:
         settings.update(
-            mode="robust", beta_sign=1, beta_min=0.2, beta_max=20.0, exploration_time=4.0
+            mode="robust",
+            beta_sign=1,
+            beta_min=0.2,
+            beta_max=20.0,
+            exploration_time=4.0,
+            forgetting_time=4.0,
         )
     else:
         settings.update(l=8)
