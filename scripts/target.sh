@@ -64,13 +64,14 @@ elf() { echo "$target_dir/$1/thumbv7em-none-eabihf/release/ddfl-target"; }
 speed="$(qemu mps2-an386 cortex-m4 "$(elf speed)")
 $(qemu mps2-an500 cortex-m7 "$(elf m7)")"
 size=$(qemu mps2-an386 cortex-m4 "$(elf size)")
-python3 - "$host" "$speed" "$size" "$json" "$check" "${DDFL_TARGET_LIMITS:-running=250,excitation=1000,all=1500,robust_median=450,robust_max=650}" "$markdown" <<'PY'
+python3 - "$host" "$speed" "$size" "$json" "$check" "${DDFL_TARGET_LIMITS:-}" "$markdown" <<'PY'
 import contextlib, io, json, re, sys
 host, speed, size, out, check, limits, markdown = sys.argv[1:8]
 hosts = dict(re.findall(r"shape ([\w:]+) hash (\w+) samples", host))
-# The defaults, with the given ones over them (a partial override keeps the rest).
+# The targets (the defaults the header lists), with DDFL_TARGET_LIMITS's
+# over them (a partial override keeps the rest).
 limits = {"running": 250, "excitation": 1000, "all": 1500, "robust_median": 450, "robust_max": 650} | {
-    k: int(v) for k, v in (kv.split("=") for kv in limits.split(","))}
+    k: int(v) for k, v in (kv.split("=") for kv in limits.split(",") if kv)}
 
 def parse(target, label):
     """Prints the table of one build; returns (doc, identical)."""

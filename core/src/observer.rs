@@ -261,7 +261,8 @@ const MIN_IV_SAMPLES: u16 = 50;
 /// rounded is non-increasing in s (s + 2 ≤ 65,537 is exact in f32 and
 /// f64), so a bisection (17 steps, once, at construction) finds s*.
 fn full_memory_after<F: Real>(one_minus_lambda: F) -> u16 {
-    let reached = |s: u32| !(F::one() / F::from_u32(s + 2) > one_minus_lambda);
+    // reached(s): the weight is 1 − λ (a weight above it is the division's).
+    let reached = |s: u32| noise_mean_weight(s, one_minus_lambda) == one_minus_lambda;
     // The first s in 0..65,536 with reached(s), or 65,536: invariant
     // !reached(lo − 1) (or lo = 0), reached(hi) (or hi = 65,536).
     let (mut lo, mut hi) = (0u32, 65_536u32);
@@ -274,6 +275,19 @@ fn full_memory_after<F: Real>(one_minus_lambda: F) -> u16 {
         }
     }
     u16::try_from(lo.saturating_sub(1)).unwrap_or(u16::MAX)
+}
+
+/// σₑ²'s weight after `seen` samples, max(1/(seen + 2), 1 − λ): the mean
+/// over the samples seen (the start's value counting as one) until the
+/// IV's memory 1/(1 − λ) is full, then its exponential weight.
+#[inline(always)]
+fn noise_mean_weight<F: Real>(seen: u32, one_minus_lambda: F) -> F {
+    let we = F::one() / F::from_u32(seen + 2);
+    if we > one_minus_lambda {
+        we
+    } else {
+        one_minus_lambda
+    }
 }
 
 /// The robust mode's running estimator and law.
@@ -1171,12 +1185,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let we = if self.seen > om.full_memory_after {
             om.one_minus_lambda
         } else {
-            let we = F::one() / F::from_u32(u32::from(self.seen) + 2);
-            if we > om.one_minus_lambda {
-                we
-            } else {
-                om.one_minus_lambda
-            }
+            noise_mean_weight(u32::from(self.seen), om.one_minus_lambda)
         };
         self.e2 = self.e2 + we * (e_norm - self.e2);
         if self.seen <= om.exploration_samples {
@@ -1389,21 +1398,14 @@ impl<F: Real, const N: usize> Observer<F, N> {
 
 #[cfg(test)]
 mod tests {
-    use super::full_memory_after;
+    use super::{full_memory_after, noise_mean_weight};
 
     /// The weight max(1/(s + 2), 1 − λ) as `Observer::iv_step` takes it, by
     /// the threshold, against the division at every s in 0..=65,535.
     fn check<F: crate::Real>(one_minus_lambda: F) {
         let after = full_memory_after(one_minus_lambda);
         for s in 0..=u16::MAX {
-            let exact = {
-                let we = F::one() / F::from_u32(u32::from(s) + 2);
-                if we > one_minus_lambda {
-                    we
-                } else {
-                    one_minus_lambda
-                }
-            };
+            let exact = noise_mean_weight(u32::from(s), one_minus_lambda);
             if s > after {
                 assert_eq!(exact, one_minus_lambda, "s = {s}, after = {after}");
             }
