@@ -147,3 +147,36 @@ fn an_exploration_time_past_the_counter_ends_once() {
     );
     assert!(levels[1].1, "the gain has not settled");
 }
+
+/// Noise-free, the exploration's dither dies off once β̂ is known to
+/// `beta_accuracy` (0.5 %): past the aim it shrinks as (SE/(0.5 %·β̂))⁸
+/// (core/src/observer.rs, the dither's scale), so that a plant whose
+/// exploration time reaches into the measured part of a run does not carry
+/// its dither there. The plant: `r3_vdp` (ρ = 3, β = 1.5, K₀ = −24,
+/// T = 0.01; exploration time 70/ω_c = 24 s), noise-free, seeds 1–5. At
+/// 20 s, inside the exploration time, the dither's closed-loop effect on y
+/// at DC, |β|·d/|K₀|, must be below 1 % of the band max ‖ξ‖ over the last
+/// third (20–30 s): the band is then the Van der Pol orbit's residual in α,
+/// not the dither. Measured: 0.9–5.6e-4 of it (d = 4e-6 to 2e-5: β̂'s
+/// relative SE there about a quarter of the aim). Shrinking in proportion
+/// to SE (before) gave 28 % on seed 1 (the band 3.3e-2), and (SE/aim)⁴
+/// 5.7 %: both fail.
+#[test]
+fn noise_free_the_exploration_dither_dies_once_beta_is_known() {
+    let st = scenario("scenarios/family/r3_vdp.toml");
+    // The plant's β and |K₀| (r3_vdp.toml), the last third's start.
+    let (beta, k0, from) = (1.5, 24.0, 20.0);
+    for seed in 1..=SEEDS {
+        let rec = run(&st, 0.0, seed, 30.0);
+        let at = rec.iter().find(|r| r.t >= from).expect("a sample at 20 s");
+        let d = at.rep.dither_amplitude.expect("robust mode's dither");
+        let band = rec
+            .iter()
+            .filter(|r| r.t >= from)
+            .map(|r| r.truth.xi.iter().take(3).map(|x| x * x).sum::<f64>().sqrt())
+            .fold(0.0, f64::max);
+        let share = beta * d / k0 / band;
+        eprintln!("seed {seed}: d(20 s) = {d:.3e}, band = {band:.3e}, share = {share:.3e}");
+        assert!(share <= 1e-2, "seed {seed}: the dither's share {share:.3e}");
+    }
+}

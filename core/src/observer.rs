@@ -71,7 +71,10 @@
 //! **Dither.** Full amplitude ([`crate::Settings::dither_amplitude`], by
 //! default the excitation's level) until
 //! β̂'s relative standard error is below
-//! [`crate::Settings::beta_accuracy`], then in proportion to it; after
+//! [`crate::Settings::beta_accuracy`], then as (SE/(accuracy·β̂))⁸: past
+//! the aim the dither dies off, and with the forgetting scaled by its power
+//! the information it gave is kept (noise-free a plant whose exploration
+//! time is long stops carrying its dither once β̂ is known); after
 //! [`crate::Settings::exploration_time`] the tail [`NOISE_TAIL`], sized by
 //! the noise measured there, times that.
 //!
@@ -1246,9 +1249,19 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let target = if certain {
             self.zeta_f = self.zeta_f + slew * (zeta - self.zeta_f);
             // The dither follows the standard error: se/β < accuracy ⇔
-            // se < accuracy·β (no division).
+            // se < accuracy·β (no division); past the aim it dies off as
+            // (se/bound)⁸, steep enough that noise-free the exploration's
+            // dither leaves the band (tests/robust_dither_tail.rs), smooth
+            // enough that an SE near the aim does not switch it on and off.
             let bound = om.beta_accuracy * beta;
-            let scale = if se < bound { se / bound } else { F::one() };
+            let scale = if se < bound {
+                let x = se / bound;
+                let x = x * x;
+                let x = x * x;
+                x * x
+            } else {
+                F::one()
+            };
             self.dither_scale = if self.seen >= om.exploration_samples {
                 scale * self.tail
             } else {

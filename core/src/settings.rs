@@ -185,8 +185,9 @@ pub struct Settings<F> {
     pub dither_amplitude: Option<F>,
     /// Robust mode: the relative standard error of β̂ the closed-loop
     /// estimator aims at (`> 0`): the dither has its full amplitude until
-    /// β̂ is known to this, then shrinks in proportion to the standard
-    /// error. Default 0.005.
+    /// β̂ is known to this, then dies off as (SE/(beta_accuracy·|β̂|))⁸
+    /// (the information already gathered is kept: the forgetting scales
+    /// with the dither's power). Default 0.005.
     #[cfg_attr(feature = "serde", serde(default = "default_beta_accuracy"))]
     pub beta_accuracy: F,
     /// Robust mode: seconds of closed-loop operation with the full dither
