@@ -14,6 +14,12 @@
 //! - the 1 kHz motor (α = −10·x₂ + 5·sin 4x₁, small near ξ = 0), σ = 1e-3:
 //!   0.74× the ADRC's at ω_o = 10 with the steps (0.68× over 20 seeds),
 //!   30× with the derived filter alone (`KAPPA_SLOW` = 0); bound 5;
+//! - the strong fast plant (β = 25, T = 5 ms; the derived filter far
+//!   faster than its α needs at σ = 1e-4), σ = 1e-4: 0.74× the ADRC's at
+//!   ω_o = 10 with two steps at once while κ̂ < KAPPA_SLOW/DRIFT_STEP
+//!   (0.70× over 20 seeds), 1.86× with one step per period (1.85× over 20
+//!   seeds: the steps reach the floor only late in the 30 s run); bound
+//!   1.2;
 //! - the gain step (α moves with its Van der Pol internal state), σ =
 //!   1e-3: 0.87× the ADRC's at ω_o = 20, 120× when the filter steps down
 //!   at every period (`KAPPA_SLOW` = ∞: no hold); bound 1.4;
@@ -78,6 +84,12 @@ fn band_ratio(toml: &str, sigma: f64, omega_o: f64) -> f64 {
 fn the_filter_steps_down_where_alpha_moves_little() {
     let motor = scenario("scenarios/family/r2_motor_1khz.toml");
     assert!(band_ratio(&motor, 1e-3, 10.0) <= 5.0);
+}
+
+#[test]
+fn the_filter_steps_down_two_at_a_time_where_kappa_is_far_below() {
+    let strong = scenario("scenarios/family/r2_strong_fast.toml");
+    assert!(band_ratio(&strong, 1e-4, 10.0) <= 1.2);
 }
 
 #[test]

@@ -81,7 +81,8 @@
 //! **α's drift from the innovations.** After the exploration time (with
 //! the derived α drift and β̂ accepted) the noise ratio r follows the
 //! innovations' low-frequency power κ̂ ([`LOW_BAND`]): one step of
-//! [`DRIFT_STEP`] per [`DRIFT_PERIOD`], slower while κ̂ < [`KAPPA_SLOW`]
+//! [`DRIFT_STEP`] per [`DRIFT_PERIOD`] (two while κ̂ < KAPPA_SLOW/DRIFT_STEP),
+//! slower while κ̂ < [`KAPPA_SLOW`]
 //! (α moves less than q assumes; down to a filter of 0.35 times the loop's
 //! bandwidth, [`FOLLOW_BANDWIDTH_MIN`]), faster while
 //! κ̂ > [`KAPPA_FAST`] (the filter lags what α does; up to the derived q).
@@ -208,6 +209,11 @@ const KAPPA_FAST: f64 = 0.5;
 /// 1.26 at ρ = 2): small enough that the loop's own transient after a step
 /// does not read as a model error (one step to the floor did: the
 /// innovations of the state the fast filter had agitated; docs/decisions.md).
+/// Two at once (×16) while κ̂ < KAPPA_SLOW/DRIFT_STEP: κ̂ ≈ q_true/q, so
+/// the double step keeps the single step's margin over what α does, and a
+/// derived filter far faster than α needs reaches its floor in half the
+/// periods (the strong fast plant at σ = 1e-4: 1.85 → 0.70 × the best
+/// ADRC's band over a 30 s run; docs/decisions.md).
 const DRIFT_STEP: f64 = 4.0;
 
 /// The slowest filter the steps go to, as its bandwidth in ω_c: 0.35·ω_c,
@@ -1048,7 +1054,15 @@ impl<F: Real, const N: usize> Observer<F, N> {
             // (r = (ω_f·T)^{−(2ρ+2)}): the filter no slower than
             // FOLLOW_BANDWIDTH_MIN·ω_c.
             let most = om.r_max * F::from_f64(const { follow_floor_ratio(N) });
-            let r = self.r * step;
+            // Two steps at once while κ̂ < KAPPA_SLOW/DRIFT_STEP: the
+            // innovations show α moving less than q/DRIFT_STEP² assumes,
+            // with the single step's margin (κ̂ ≈ q_true/q).
+            let far = self.lp2_sum < om.kappa_slow * F::from_f64(1.0 / DRIFT_STEP) * self.e2_sum;
+            let r = if far {
+                self.r * (step * step)
+            } else {
+                self.r * step
+            };
             if r < most {
                 r
             } else {
