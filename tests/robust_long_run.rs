@@ -11,12 +11,14 @@
 //! (the tail's dither brings little information, and the forgetting is
 //! scaled down with it). The target for this metric is a 98th
 //! percentile ≤ 5 % (the median over the seeds: docs/robust-mode.md,
-//! "Hours"; 2.5 % measured, 1.9–5.4 % per seed). The test holds that
+//! "Hours"; 1.98 % measured, 0.65–3.14 % per seed). The test holds that
 //! median to the target and each seed's 98th percentile to 10 %, twice
 //! it: the estimator as it was before its forgetting followed the
 //! information (1 − λ not scaled by the dither's power) fails both on every
 //! seed (61–93 %; β̂ wandered by up to 18 %). β̂ at the end is held to the
-//! constant-β target of 3 % at σ = 1e-3 (0.2–2.2 % measured).
+//! constant-β target of 3 % at σ = 1e-3 (0.15–2.91 % measured: seed 1
+//! is the closest, 0.2–2.2 % before the IV's gate went to 20 samples for
+//! ρ ≤ 2; the median over the seeds 0.95 %).
 use ddfl::sim::noise_study::case;
 use ddfl::sim::study::{Contender, Plan, Sensor};
 

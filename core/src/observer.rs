@@ -62,7 +62,7 @@
 //! the safe side; towards β̂ itself once SE < [`PRECISE_SE`]·β̂, where the
 //! margin is small and a β_law ≠ β_f would leave a constant α as an
 //! offset) by at most [`SLEW`] relative per sample. Before that,
-//! from the IV's [`MIN_IV_SAMPLES`]th sample, the unaccepted β̂ still
+//! from the IV's [`min_iv_samples`]th sample, the unaccepted β̂ still
 //! bounds β: β_f moves into β̂ ± [`FILTER_BOUND`]·SE and β_law towards the
 //! upper bound, but not below β_f — with β_law ≥ β_f the law's quasi-static
 //! loop gain β/(β_law + β − β_f) is at most 1, so a law that started on
@@ -260,8 +260,23 @@ const DRIFT_WEIGHT: f64 = 0.25;
 /// the IV pauses: about three missed samples in a row near σ = 0.
 const OUTAGE_VARIANCE: f64 = 100.0;
 
-/// The IV recursion's samples before its β̂ may be accepted.
-const MIN_IV_SAMPLES: u16 = 50;
+/// The IV recursion's samples before its β̂ may be accepted (and before
+/// the law and the filter follow its interval), for N = ρ + 1 filter
+/// states: 20 up to ρ = 2, 50 from ρ = 3. On the short chains the IV's β̂
+/// is close to β within a few samples (the micro stage: within 15 % from
+/// the 5th), and the sooner the law leaves a prior's upper end the less
+/// an open-loop-unstable plant grows on it; from ρ = 3 the early estimate
+/// is confidently wrong for a while (α answers the dither through the
+/// longer chain), and 50 keeps it from the loop. The measurements:
+/// docs/decisions.md, "The IV's gate at fewer samples". A compile-time
+/// constant per shape: no storage, no cost per sample.
+const fn min_iv_samples(n: usize) -> u16 {
+    if n <= 3 {
+        20
+    } else {
+        50
+    }
+}
 
 /// The sample count after which 1/(s + 2) ≤ `one_minus_lambda` in F for
 /// every s (`Observer::seen`, 0..=65,535): s* − 1 for the first such s*,
@@ -1227,7 +1242,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.piv = self.piv * inv;
     }
 
-    /// The gate and the law's β, from the IV's [`MIN_IV_SAMPLES`]th sample
+    /// The gate and the law's β, from the IV's [`min_iv_samples`]th sample
     /// on. While β̂ fixes the declared sign by [`ACCEPT_STANDARD_ERRORS`]
     /// and lies in the prior (accepted), ζ_f moves towards ζ̂ and the law's
     /// β towards the upper confidence bound β̂ + [`LAW_UCB`]·SE (towards β̂
@@ -1252,7 +1267,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             se2.root()
         };
         self.se = se;
-        if self.seen < MIN_IV_SAMPLES {
+        if self.seen < const { min_iv_samples(N) } {
             self.dither_scale = F::one();
             return;
         }
