@@ -66,6 +66,36 @@ fn robust_mode_is_safe_on_every_covered_plant_of_the_family() {
     assert!(failed.is_empty(), "unsafe cells: {failed:?}");
 }
 
+/// The micro stage (`r2_micro_stage`, not yet covered above: at σ = 1e-2
+/// its window cannot fix β and it loses 17 of 20 runs) is held at every
+/// σ ≤ 1e-3 on seeds 1–20, f64 and f32: no divergence and no wrong sign.
+/// The open-loop-unstable stage (a pole at +20 rad/s, T = 2 ms) needs the
+/// law off the prior's upper end within a few unstable time constants;
+/// the IV's gate at 20 samples for ρ ≤ 2 (`min_iv_samples`) gives it that
+/// at σ = 1e-3, where the window is refused on every seed. The 20-seed
+/// study has no safety event in these cells, so any here fails. With the
+/// gate at 50 (before) seed 4 at σ = 1e-3 is lost in f64 and f32, failing
+/// it.
+#[test]
+fn the_micro_stage_is_safe_up_to_sigma_1e_3() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/family/r2_micro_stage.toml");
+    let sc = StudyScenario::from_toml(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let sensors = [0.0, 1e-4, 1e-3].map(Sensor::Noise).to_vec();
+    let plan = Plan {
+        only: vec![Contender::Robust, Contender::RobustF32],
+        ..Plan::new(vec![sc], sensors, 20)
+    };
+    let cells = cells(&plan.run(&|| {}).unwrap());
+    assert_eq!(cells.len(), 6);
+    let failed: Vec<String> = cells
+        .iter()
+        .inspect(|c| eprintln!("{}", c.safety()))
+        .filter(|c| !c.is_safe())
+        .map(|c| c.safety())
+        .collect();
+    assert!(failed.is_empty(), "unsafe cells: {failed:?}");
+}
+
 /// The exact-FL reference (`exact_fl`) on the 1 kHz motor, whose α the
 /// law cancels exactly: the noise does not reach it (the same metrics at
 /// every σ and seed), and its start is the closed
