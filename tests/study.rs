@@ -67,7 +67,7 @@ fn robust_mode_is_safe_on_every_covered_plant_of_the_family() {
 }
 
 /// The micro stage (`r2_micro_stage`, not yet covered above: at σ = 1e-2
-/// its window cannot fix β and it loses 17 of 20 runs) is held at every
+/// its window cannot fix β and it loses 3 of 20 runs) is held at every
 /// σ ≤ 1e-3 on seeds 1–20, f64 and f32: no divergence and no wrong sign.
 /// The open-loop-unstable stage (a pole at +20 rad/s, T = 2 ms) needs the
 /// law off the prior's upper end within a few unstable time constants;
@@ -94,6 +94,34 @@ fn the_micro_stage_is_safe_up_to_sigma_1e_3() {
         .map(|c| c.safety())
         .collect();
     assert!(failed.is_empty(), "unsafe cells: {failed:?}");
+}
+
+/// The micro stage at σ = 1e-2 (10 µm of noise), where every window is
+/// refused and the law starts on β_max = 10·β, too weak for the unstable
+/// stage: no wrong sign, and at most 8 of seeds 1–20 lost in f64 and in f32.
+/// The law's fast descent before acceptance (`START_DESCENT`: e^{−2} per
+/// closed-loop time constant down to β̂ + 2·SE) loses 3 of 20 (seeds 2, 4
+/// and 10, f64 and f32: the stage leaves while β_f, the filter's gain,
+/// sits at β/10 — information the window and the first 20 IV samples do
+/// not have, docs/robust-mode.md); with the slew alone, 2.5 % per sample
+/// (before), 17 of 20 fail it. At a per-run rate of 3/20 more than 8
+/// losses have probability 0.2 %: the bound separates the two designs, it
+/// is not the target (0).
+#[test]
+fn the_micro_stage_at_sigma_1e_2_is_mostly_held() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/family/r2_micro_stage.toml");
+    let sc = StudyScenario::from_toml(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let plan = Plan {
+        only: vec![Contender::Robust, Contender::RobustF32],
+        ..Plan::new(vec![sc], vec![Sensor::Noise(1e-2)], 20)
+    };
+    let cells = cells(&plan.run(&|| {}).unwrap());
+    assert_eq!(cells.len(), 2);
+    for c in &cells {
+        eprintln!("{}", c.safety());
+        assert_eq!(c.wrong_sign, 0, "{}", c.safety());
+        assert!(c.diverged <= 8, "{}", c.safety());
+    }
 }
 
 /// The exact-FL reference (`exact_fl`) on the 1 kHz motor, whose α the

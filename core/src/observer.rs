@@ -66,7 +66,10 @@
 //! bounds β: β_f moves into β̂ ± [`FILTER_BOUND`]·SE and β_law towards the
 //! upper bound, but not below β_f — with β_law ≥ β_f the law's quasi-static
 //! loop gain β/(β_law + β − β_f) is at most 1, so a law that started on
-//! β_max comes down without waiting for the sign to be certain.
+//! β_max comes down without waiting for the sign to be certain; for ρ ≤ 2
+//! by e^{−2} per closed-loop time constant ([`START_DESCENT`]) as far as
+//! the wider bound β̂ + [`START_UCB`]·SE, by [`SLEW`] below it (an
+//! open-loop-unstable plant grows on the start's β_max).
 //!
 //! **Dither.** Full amplitude ([`crate::Settings::dither_amplitude`], by
 //! default the excitation's level) until
@@ -132,7 +135,11 @@ const NOISE_TAIL: f64 = 0.5;
 /// Standard errors by which β̂ must fix the declared sign to be accepted.
 pub(crate) const ACCEPT_STANDARD_ERRORS: f64 = 4.0;
 
-/// Standard errors above the window's β̂ at which the law starts.
+/// Standard errors above the window's β̂ at which the law starts, and
+/// above the unaccepted IV's β̂ down to which the law may fall fast
+/// ([`START_DESCENT`]; a 1-SE bound reached fast let a confidently low
+/// early β̂ take the law to β_min: case 2 at σ = 1e-2, seed 1, a start
+/// peak 7.6× the best ADRC's, docs/decisions.md).
 const START_UCB: f64 = 2.0;
 
 /// Standard errors above the IV's β̂ that the law's β follows.
@@ -278,6 +285,30 @@ const fn min_iv_samples(n: usize) -> u16 {
     }
 }
 
+/// The law's descent while β̂ is not accepted (ρ ≤ 2), per closed-loop
+/// time constant 1/ω_c: e^{−START_DESCENT}, so that from a prior's 10× the
+/// law's β reaches β within ln 10/2 ≈ 1.15 time constants if β̂'s wider
+/// bound lets it. An open-loop-unstable plant grows on the start's β_max
+/// (it cancels a tenth of α) at its own rate, which a closed loop designed
+/// for it exceeds; SLEW per sample took 92 samples, 9 time constants on the
+/// micro stage (docs/decisions.md, "The law's descent before acceptance").
+const START_DESCENT: f64 = 2.0;
+
+/// The factor by which the law's β may come down per sample while β̂ is
+/// not accepted, before the common slew's (1 − SLEW): for ρ ≤ 2
+/// e^{−START_DESCENT·ω_c·T}, within [1/2, 1 − SLEW], divided by
+/// (1 − SLEW), so that with the slew the law falls by e^{−START_DESCENT·ω_c·T}
+/// per sample; 1 (the slew alone) from ρ = 3, where an early, confidently
+/// wrong β̂ reaching the loop sooner costs more than it saves (as for
+/// [`min_iv_samples`]).
+fn descent_factor(n: usize, omega_c_t: f64) -> f64 {
+    if n <= 3 {
+        libm::exp(-START_DESCENT * omega_c_t).clamp(0.5, 1.0 - SLEW) / (1.0 - SLEW)
+    } else {
+        1.0
+    }
+}
+
 /// The sample count after which 1/(s + 2) ≤ `one_minus_lambda` in F for
 /// every s (`Observer::seen`, 0..=65,535): s* − 1 for the first such s*,
 /// 0 when s* = 0 (seen = 0 then takes the exact path, which gives the same
@@ -368,11 +399,12 @@ pub(crate) struct Observer<F, const N: usize> {
     /// r_fast: the derived noise ratio, the fastest the steps go.
     pub(crate) period: u16,
     pub(crate) r_fast: F,
-    /// P⁻₀₀ when the gain last settled: after an outage the prediction's
-    /// variance exceeds [`OUTAGE_VARIANCE`] times it, and the IV pauses.
+    /// [`OUTAGE_VARIANCE`] times P⁻₀₀ when the gain last settled: after an
+    /// outage the prediction's variance exceeds it, and the IV pauses.
     /// −∞ while the α drift follows the innovations with a filter slower
     /// than the derived one, where the IV pauses too ([`Self::settled_p00`]).
-    pub(crate) p00_settled: F,
+    /// Stored multiplied: the test costs no multiply per sample.
+    pub(crate) p00_outage: F,
     /// The standard error of β̂, tracked by one Newton step per sample.
     pub(crate) se: F,
     /// β in the law (signed), and its inverse.
@@ -431,10 +463,12 @@ pub(crate) struct ObserverModel<F, const N: usize> {
     /// relative per sample.
     pub(crate) slew_down: F,
     pub(crate) slew_up: F,
-    /// sign/T^ρ: β times the declared sign per ζ; sign·T^ρ: ζ per β times
-    /// the declared sign.
+    /// sign/T^ρ: β times the declared sign per ζ (its inverse, ζ per β
+    /// times the sign, is taken by a division off the steady state's path).
     pub(crate) sign_inv_t_rho: F,
-    pub(crate) sign_t_rho: F,
+    /// [`descent_factor`]: the law's β may come down by this factor per
+    /// sample, before the slew's, while β̂ is not accepted.
+    pub(crate) descent: F,
     /// 1/T^{2ρ}: the variance of β per variance of ζ.
     pub(crate) inv_t_rho2: F,
     /// √ε: the relative change of the gain at which it counts as settled.
@@ -559,8 +593,8 @@ impl<F: Real, const N: usize> ObserverModel<F, N> {
             gain_tolerance: F::epsilon().root(),
             inv_t_rho2: F::from_f64(libm::pow(t, -2.0 * rho as f64)),
             sign_inv_t_rho: inv_t_pow[N - 1] * sign,
-            sign_t_rho: t_pow[N - 1] * sign,
             slew_down: (F::one() - F::from_f64(SLEW)) * sign,
+            descent: F::from_f64(descent_factor(N, omega_c * t)),
             slew_up: (F::one() + F::from_f64(SLEW)) * sign,
             beta_accuracy: st.beta_accuracy,
             tail_per_noise: {
@@ -766,7 +800,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             e2_sum: z,
             period: 0,
             r_fast: z,
-            p00_settled: z,
+            p00_outage: z,
             se: z,
             beta_law: z,
             inv_beta_law: z,
@@ -822,7 +856,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.lp2_sum = z;
         self.e2_sum = z;
         self.period = 0;
-        self.p00_settled = F::infinity();
+        self.p00_outage = F::infinity();
         self.dither = z;
         self.dither_scale = F::one();
         self.tail = F::from_f64(TAIL);
@@ -984,7 +1018,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
                 .all(|(a, b)| (*a - *b).fabs() <= tol * b.fabs());
             if settled || self.steps >= MAX_RICCATI_STEPS {
                 self.frozen = true;
-                self.p00_settled = self.settled_p00();
+                self.p00_outage = self.settled_p00();
             }
         }
         self.dither = d_next;
@@ -1114,7 +1148,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
             self.unit = self.unit / c;
             self.r = r;
             if below_derived {
-                self.p00_settled = F::neg_infinity();
+                self.p00_outage = F::neg_infinity();
             }
             self.frozen = false;
             self.steps = 0;
@@ -1127,7 +1161,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         self.precise = self.se < F::from_f64(PRECISE_SE) * (self.zeta * om.sign_inv_t_rho);
     }
 
-    /// [`Self::p00_settled`] when the gain settles: P⁻₀₀, or −∞ while the α
+    /// [`Self::p00_outage`] when the gain settles: OUTAGE_VARIANCE·P⁻₀₀, or −∞ while the α
     /// drift follows the innovations with a filter slower than the derived
     /// one (r > r_fast), so that the outage test pauses the IV there at no
     /// cost per sample. A step slower sets −∞ at once; after a step back to
@@ -1137,7 +1171,7 @@ impl<F: Real, const N: usize> Observer<F, N> {
         if self.period != 0 && self.r > self.r_fast {
             F::neg_infinity()
         } else {
-            self.p[0][0]
+            F::from_f64(OUTAGE_VARIANCE) * self.p[0][0]
         }
     }
 
@@ -1181,8 +1215,9 @@ impl<F: Real, const N: usize> Observer<F, N> {
         // its noise estimate, which the gate reads: an inflated one would
         // let β̂ go and bring the full dither back) pause. Both in one
         // test: after an outage P⁻₀₀ is above its settled value, and while
-        // the filter is slower that value is −∞ (`settled_p00`).
-        if self.p[0][0] > F::from_f64(OUTAGE_VARIANCE) * self.p00_settled {
+        // the filter is slower that value is −∞ (`settled_p00`); stored times
+        // OUTAGE_VARIANCE.
+        if self.p[0][0] > self.p00_outage {
             return;
         }
         let [psi, inst] = self.s[0];
@@ -1199,7 +1234,8 @@ impl<F: Real, const N: usize> Observer<F, N> {
         let e_norm = if self.frozen {
             e_sq
         } else {
-            let ratio = (self.p00_settled + self.r) / (self.p[0][0] + self.r);
+            let settled = self.p00_outage * F::from_f64(1.0 / OUTAGE_VARIANCE);
+            let ratio = (settled + self.r) / (self.p[0][0] + self.r);
             if ratio < F::one() {
                 e_sq * ratio
             } else {
@@ -1322,16 +1358,30 @@ impl<F: Real, const N: usize> Observer<F, N> {
             } else {
                 beta_f
             };
-            self.zeta_f = self.zeta_f + slew * (to * om.sign_t_rho - self.zeta_f);
+            // (Only where β_f moves: ζ per β times the sign by a division,
+            // off the steady state's path.)
+            if to != beta_f {
+                self.zeta_f = self.zeta_f + slew * (to / om.sign_inv_t_rho - self.zeta_f);
+            }
             // The law's β not below β_f: with β_law ≥ β_f the law's
             // quasi-static loop gain β/(β_law + β − β_f) is at most 1
             // whatever β is (the filter's extended state absorbs
             // (β − β_f)·u).
-            if ucb > beta_f {
-                ucb
-            } else {
-                beta_f
+            let target = if ucb > beta_f { ucb } else { beta_f };
+            // The law comes down from the start's β_max by
+            // e^{−START_DESCENT·ω_c·T} per sample rather than SLEW (ρ ≤ 2,
+            // [`descent_factor`]), but not below the wider bound
+            // β̂ + START_UCB·SE nor the target: β_law is moved so that the
+            // slew below takes it to max(fast, floor). A NaN bound: by SLEW.
+            let slow = self.beta_law * om.slew_down;
+            let fast = slow * om.descent;
+            let wide = ucb + F::from_f64(START_UCB - LAW_UCB) * se;
+            let floor = if !(wide <= target) { wide } else { target };
+            if floor < slow {
+                let down = if fast > floor { fast } else { floor };
+                self.beta_law = self.beta_law * (down / slow);
             }
+            target
         };
         // |β_law|·(1 ∓ SLEW), the sign folded into the factors.
         let (lo, hi) = (self.beta_law * om.slew_down, self.beta_law * om.slew_up);
