@@ -110,7 +110,8 @@ pub(crate) const MAX_RICCATI_STEPS: u16 = 4096;
 /// start transient α moves far faster than the random walk assumes, and the
 /// model error correlates with the instrument) moves neither much, fast
 /// enough that the law's β comes down from a prior's 10× over-estimate in
-/// ln 10/ln 1.025 ≈ 92 samples. The safety survey behind the value:
+/// ln 10/ln 1.025 ≈ 92 samples (before acceptance, for ρ ≤ 2, it may come
+/// down faster: [`START_DESCENT`]). The safety survey behind the value:
 /// docs/decisions.md ("The acceptance slews 2.5 % per sample").
 pub(crate) const SLEW: f64 = 0.025;
 
