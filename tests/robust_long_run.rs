@@ -22,6 +22,7 @@
 //! law's fast descent before acceptance, 0.2–2.2 % before the IV's gate
 //! went to 20 samples for ρ ≤ 2; each seed was held to 3 % until seed 1
 //! passed it).
+use ddfl::sim::metrics::Metrics;
 use ddfl::sim::noise_study::case;
 use ddfl::sim::study::{Contender, Plan, Sensor};
 
@@ -55,21 +56,19 @@ fn over_an_hour_the_laws_beta_does_not_wander() {
     }
     assert!(failed.is_empty(), "wandered or diverged: {failed:?}");
     for who in [Contender::Robust, Contender::RobustF32] {
-        let mut p98: Vec<f64> = rows
-            .iter()
-            .filter(|r| r.contender == who)
-            .map(|r| r.metrics.beta_tracking_p98)
-            .collect();
-        p98.sort_by(f64::total_cmp);
-        let median = p98[p98.len() / 2];
-        assert!(median <= 0.05, "{}: median p98 {median}", who.label());
-        let mut err: Vec<f64> = rows
-            .iter()
-            .filter(|r| r.contender == who)
-            .map(|r| r.metrics.beta_rel_error())
-            .collect();
-        err.sort_by(f64::total_cmp);
-        let median = err[err.len() / 2];
-        assert!(median <= 0.03, "{}: median β̂ error {median}", who.label());
+        // The median over the seeds of one metric of this contender's runs.
+        let median = |metric: fn(&Metrics) -> f64| {
+            let mut v: Vec<f64> = rows
+                .iter()
+                .filter(|r| r.contender == who)
+                .map(|r| metric(&r.metrics))
+                .collect();
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let p98 = median(|m| m.beta_tracking_p98);
+        assert!(p98 <= 0.05, "{}: median p98 {p98}", who.label());
+        let err = median(|m| m.beta_rel_error());
+        assert!(err <= 0.03, "{}: median β̂ error {err}", who.label());
     }
 }

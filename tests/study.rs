@@ -76,17 +76,27 @@ fn robust_mode_is_safe_on_every_covered_plant_of_the_family() {
 /// study has no safety event in these cells, so any here fails. With the
 /// gate at 50 (before) seed 4 at σ = 1e-3 is lost in f64 and f32, failing
 /// it.
-#[test]
-fn the_micro_stage_is_safe_up_to_sigma_1e_3() {
+/// Robust mode, f64 and f32, on the micro stage at the noise levels
+/// `sigmas`, seeds 1–20: a cell per contender and level.
+fn micro_stage_cells(sigmas: &[f64]) -> Vec<ddfl::sim::study::Cell> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/family/r2_micro_stage.toml");
     let sc = StudyScenario::from_toml(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let sensors = [0.0, 1e-4, 1e-3].map(Sensor::Noise).to_vec();
     let plan = Plan {
         only: vec![Contender::Robust, Contender::RobustF32],
-        ..Plan::new(vec![sc], sensors, 20)
+        ..Plan::new(
+            vec![sc],
+            sigmas.iter().map(|&s| Sensor::Noise(s)).collect(),
+            20,
+        )
     };
     let cells = cells(&plan.run(&|| {}).unwrap());
-    assert_eq!(cells.len(), 6);
+    assert_eq!(cells.len(), 2 * sigmas.len());
+    cells
+}
+
+#[test]
+fn the_micro_stage_is_safe_up_to_sigma_1e_3() {
+    let cells = micro_stage_cells(&[0.0, 1e-4, 1e-3]);
     let failed: Vec<String> = cells
         .iter()
         .inspect(|c| eprintln!("{}", c.safety()))
@@ -109,15 +119,7 @@ fn the_micro_stage_is_safe_up_to_sigma_1e_3() {
 /// is not the target (0).
 #[test]
 fn the_micro_stage_at_sigma_1e_2_is_mostly_held() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/family/r2_micro_stage.toml");
-    let sc = StudyScenario::from_toml(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let plan = Plan {
-        only: vec![Contender::Robust, Contender::RobustF32],
-        ..Plan::new(vec![sc], vec![Sensor::Noise(1e-2)], 20)
-    };
-    let cells = cells(&plan.run(&|| {}).unwrap());
-    assert_eq!(cells.len(), 2);
-    for c in &cells {
+    for c in &micro_stage_cells(&[1e-2]) {
         eprintln!("{}", c.safety());
         assert_eq!(c.wrong_sign, 0, "{}", c.safety());
         assert!(c.diverged <= 8, "{}", c.safety());

@@ -138,9 +138,9 @@ pub(crate) const ACCEPT_STANDARD_ERRORS: f64 = 4.0;
 
 /// Standard errors above the window's β̂ at which the law starts, and
 /// above the unaccepted IV's β̂ down to which the law may fall fast
-/// ([`START_DESCENT`]; a 1-SE bound reached fast let a confidently low
-/// early β̂ take the law to β_min: case 2 at σ = 1e-2, seed 1, a start
-/// peak 7.6× the best ADRC's, docs/decisions.md).
+/// ([`START_DESCENT`]: the 1-SE bound, reached fast, let a confidently low
+/// early β̂ take the law to β_min; docs/decisions.md, "The law's descent
+/// before acceptance").
 const START_UCB: f64 = 2.0;
 
 /// Standard errors above the IV's β̂ that the law's β follows.
@@ -220,8 +220,8 @@ const KAPPA_FAST: f64 = 0.5;
 /// Two at once (×16) while κ̂ < KAPPA_SLOW/DRIFT_STEP: κ̂ ≈ q_true/q, so
 /// the double step keeps the single step's margin over what α does, and a
 /// derived filter far faster than α needs reaches its floor in half the
-/// periods (the strong fast plant at σ = 1e-4: 1.85 → 0.70 × the best
-/// ADRC's band over a 30 s run; docs/decisions.md).
+/// periods (the measurements: docs/decisions.md, "Two steps at once while
+/// κ̂ is far below").
 const DRIFT_STEP: f64 = 4.0;
 
 /// The slowest filter the steps go to, as its bandwidth in ω_c: 0.35·ω_c,
@@ -271,8 +271,7 @@ const OUTAGE_VARIANCE: f64 = 100.0;
 /// The IV recursion's samples before its β̂ may be accepted (and before
 /// the law and the filter follow its interval), for N = ρ + 1 filter
 /// states: 20 up to ρ = 2, 50 from ρ = 3. On the short chains the IV's β̂
-/// is close to β within a few samples (the micro stage: within 15 % from
-/// the 5th), and the sooner the law leaves a prior's upper end the less
+/// is close to β within a few samples, and the sooner the law leaves a prior's upper end the less
 /// an open-loop-unstable plant grows on it; from ρ = 3 the early estimate
 /// is confidently wrong for a while (α answers the dither through the
 /// longer chain), and 50 keeps it from the loop. The measurements:
@@ -291,8 +290,9 @@ const fn min_iv_samples(n: usize) -> u16 {
 /// law's β reaches β within ln 10/2 ≈ 1.15 time constants if β̂'s wider
 /// bound lets it. An open-loop-unstable plant grows on the start's β_max
 /// (it cancels a tenth of α) at its own rate, which a closed loop designed
-/// for it exceeds; SLEW per sample took 92 samples, 9 time constants on the
-/// micro stage (docs/decisions.md, "The law's descent before acceptance").
+/// for it exceeds, so the descent is set in the loop's time constants
+/// rather than in samples as SLEW is (docs/decisions.md, "The law's descent
+/// before acceptance").
 const START_DESCENT: f64 = 2.0;
 
 /// The factor by which the law's β may come down per sample while β̂ is
