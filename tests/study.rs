@@ -18,6 +18,9 @@ use std::path::{Path, PathBuf};
 /// 1e-2 in f64 and f32 (the robust-mode issue empties this list).
 const NOT_YET_COVERED: &[&str] = &["r2_micro_stage"];
 
+/// The family's plants whose β is not constant (their files' `beta`).
+const MOVING_BETA: &[&str] = &["r2_drifting_gain", "r2_gain_step", "r2_state_gain"];
+
 fn family() -> Vec<(String, PathBuf)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/family");
     let mut files: Vec<(String, PathBuf)> = std::fs::read_dir(dir)
@@ -46,6 +49,11 @@ fn robust_mode_is_safe_on_every_covered_plant_of_the_family() {
     let cells = cells(&plan.run(&|| {}).unwrap());
     let mut failed = Vec::new();
     for c in &cells {
+        // The study's β targets follow the plant: the constant-β target
+        // where its β is one number, the tracking target where it moves
+        // with time (the drift, the step at 30 s) or with the state.
+        let moves = MOVING_BETA.contains(&c.scenario.as_str());
+        assert_eq!(c.beta_constant, !moves, "{}: β constant", c.scenario);
         let covered = !NOT_YET_COVERED.contains(&c.scenario.as_str());
         eprintln!(
             "{}, band {:.3e}{}",

@@ -191,6 +191,15 @@ pub struct Metrics {
     /// max ‖ξ‖ over the first 10 s (the whole run if shorter): the start's
     /// transient.
     pub xi_norm_max_first_10s: f64,
+    /// The smallest and the largest finite β of the plant over the run
+    /// (equal where β is constant: the study's constant-β target applies
+    /// there, its tracking target elsewhere); +∞ and −∞ when the plant
+    /// reports none. Not in `summary.json`.
+    #[serde(skip)]
+    pub beta_true_min: f64,
+    /// See `beta_true_min`.
+    #[serde(skip)]
+    pub beta_true_max: f64,
     /// Step times per phase (ns).
     pub step_ns: std::collections::BTreeMap<&'static str, Timing>,
 }
@@ -278,6 +287,8 @@ impl MetricsSink {
                 eta_norm_max_last_half: 0.0,
                 handover_t: f64::NAN,
                 beta_off_5pct_last_t: f64::NAN,
+                beta_true_min: f64::INFINITY,
+                beta_true_max: f64::NEG_INFINITY,
                 ..Default::default()
             },
             last: None,
@@ -415,6 +426,8 @@ impl crate::sampled_loop::RecordSink for MetricsSink {
             self.track.push(err);
         }
         if r.truth.beta.is_finite() {
+            m.beta_true_min = m.beta_true_min.min(r.truth.beta);
+            m.beta_true_max = m.beta_true_max.max(r.truth.beta);
             let off = r
                 .rep
                 .beta_law

@@ -489,6 +489,10 @@ pub struct Cell {
     pub window_max_median: f64,
     /// Median of the last time the β tracking error exceeded 5 %.
     pub beta_off_5pct_last_t_median: f64,
+    /// The plant's β was the same finite value throughout every run (issue
+    /// 21's constant-β target applies; where it moves, with time or the
+    /// state, the tracking target does).
+    pub beta_constant: bool,
 }
 
 impl Cell {
@@ -587,7 +591,39 @@ pub fn cell(runs: &[&Row]) -> Cell {
         } else {
             median_skipping_nonfinite(ms.iter().map(|m| m.beta_off_5pct_last_t).collect())
         },
+        beta_constant: ms
+            .iter()
+            .all(|m| m.beta_true_min.is_finite() && m.beta_true_min == m.beta_true_max),
     }
+}
+
+/// Issue 21's β target in robust mode's cell `c`, by the noise σ in units
+/// of the y scale: where β is constant, the median |β̂ − β|/|β| at the end
+/// ≤ 1 % at σ ≤ 1e-4 and ≤ 3 % at 1e-3; where it moves, the median β
+/// tracking error ≤ 5 % at σ ≤ 1e-3 and ≤ 15 % at 1e-2. `None` where no
+/// target applies (a constant β at σ > 1e-3, a moving one at σ > 1e-2,
+/// an ADC); else whether it is met (a NaN misses).
+pub fn beta_target_met(c: &Cell) -> Option<bool> {
+    let Sensor::Noise(_) = c.sensor else {
+        return None;
+    };
+    // The study's levels are decades; a relative slack of 1e-9 keeps
+    // 1e-4 × y_scale ÷ y_scale on its level.
+    let level = c.sigma / c.y_scale * (1.0 - 1e-9);
+    let (value, bound) = if c.beta_constant {
+        match level {
+            l if l <= 1e-4 => (c.beta_error_median, 0.01),
+            l if l <= 1e-3 => (c.beta_error_median, 0.03),
+            _ => return None,
+        }
+    } else {
+        match level {
+            l if l <= 1e-3 => (c.beta_tracking_median, 0.05),
+            l if l <= 1e-2 => (c.beta_tracking_median, 0.15),
+            _ => return None,
+        }
+    };
+    Some(value <= bound)
 }
 
 /// The cells of `rows`, in table order (rows of one cell are adjacent, as
@@ -713,29 +749,42 @@ pub fn band_target(best_adrc: f64, c: &Cell) -> f64 {
 /// among those that lost no run, its ω_o and band (at σ = 0 at least 1e-6 ×
 /// the y scale: [`band_target`]); their ratio; the ADRC
 /// tunings that have both a smaller band and a smaller chatter (robust mode
-/// is dominated by them); robust mode's β tracking; and its start peak
+/// is dominated by them); robust mode's β̂ error (in parentheses where the
+/// plant's β moves, [`beta_target_met`]) and β tracking; and its start peak
 /// (max ‖ξ‖ over the first 10 s: the median and the worst seed) over the
 /// smallest among the ADRC tunings that lost no run (issue 21's start
 /// target: ≤ 2 and ≤ 3), and over the exact-FL reference's when it ran
 /// (the column only when some cell has it; `–` in a scenario without it);
 /// under the table, how many cells meet the target and
-/// how many are within 2× / 3× of exact feedback linearization's start.
+/// how many are within 2× / 3× of exact feedback linearization's start,
+/// and how many meet issue 21's β targets.
 /// Markdown.
 pub fn comparison(cells: &[Cell]) -> String {
     let has_exact = cells.iter().any(|c| c.contender == Contender::ExactFl);
     let mut out = String::from(
-        "| scenario | σ | robust: diverged | band | chatter | best ADRC (ω_o) | target band | band ÷ target | dominated by | β tracking | start ÷ best ADRC (median / worst) |",
+        "| scenario | σ | robust: diverged | band | chatter | best ADRC (ω_o) | target band | band ÷ target | dominated by | β̂ error | β tracking | start ÷ best ADRC (median / worst) |",
     );
     out.push_str(if has_exact {
-        " start ÷ exact FL (median / worst) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        " start ÷ exact FL (median / worst) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     } else {
-        "\n|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     });
     // The summary under the table: noisy cells (σ > 0 or an ADC) and all.
     let (mut logs, mut behind, mut noisy, mut dominated_cells) = (Vec::new(), 0, 0, 0);
     let (mut lost, mut runs, mut start_met, mut rows) = (0, 0, 0, 0);
     let (mut exact_rows, mut exact_met, mut exact_beats_adrc) = (0, 0, 0);
+    // Issue 21's β targets: (cells, met) where β is constant, where it moves.
+    let (mut constant, mut moving) = ((0, 0), (0, 0));
     for c in cells.iter().filter(|c| c.contender == Contender::Robust) {
+        if let Some(met) = beta_target_met(c) {
+            let n = if c.beta_constant {
+                &mut constant
+            } else {
+                &mut moving
+            };
+            n.0 += 1;
+            n.1 += usize::from(met);
+        }
         let adrc: Vec<&Cell> = cells
             .iter()
             .filter(|a| {
@@ -813,7 +862,7 @@ pub fn comparison(cells: &[Cell]) -> String {
             }
         }
         out.push_str(&format!(
-            "| {} | {} | {}/{} | {} | {} | {label} | {} | {} | {} | {} | {} / {} |{}\n",
+            "| {} | {} | {}/{} | {} | {} | {label} | {} | {} | {} | {} | {} | {} / {} |{}\n",
             c.scenario,
             c.sensor.label(),
             c.diverged,
@@ -826,6 +875,11 @@ pub fn comparison(cells: &[Cell]) -> String {
                 "–".into()
             } else {
                 dominated.join(", ")
+            },
+            if c.beta_constant {
+                pct(c.beta_error_median)
+            } else {
+                format!("({})", pct(c.beta_error_median))
             },
             pct(c.beta_tracking_median),
             ratio(c.start_peak_median, start_median),
@@ -845,6 +899,10 @@ pub fn comparison(cells: &[Cell]) -> String {
     out.push_str(&format!(
         "\nOver the {} noisy cells (σ > 0 or an ADC) with a finite band ÷ target, its geometric mean is {geomean:.2}; {behind} of the {noisy} noisy cells are more than 2× behind (a lost run counts as ∞), and {lost} of their {runs} robust runs are lost. {dominated_cells} of the {rows} cells are dominated; the start target (≤ 2 / ≤ 3) is met in {start_met} of them.\n",
         logs.len(),
+    ));
+    out.push_str(&format!(
+        "\nβ (issue 21's targets, σ in units of the y scale): where β is constant, β̂'s median error at the end is ≤ 1 % at σ ≤ 1e-4 and ≤ 3 % at 1e-3 in {} of the {} cells; where β moves (with time or the state; its β̂ error in parentheses, against β at the end), the median β tracking error is ≤ 5 % at σ ≤ 1e-3 and ≤ 15 % at 1e-2 in {} of the {} cells.\n",
+        constant.1, constant.0, moving.1, moving.0,
     ));
     if exact_rows > 0 {
         out.push_str(&format!(
