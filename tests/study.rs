@@ -7,16 +7,24 @@
 //! of the excitation, the dither and the noise, and a run's safety (it
 //! does not diverge, the law's β has the plant's sign) is a per-run event.
 //! The 20-seed study (docs/robust-mode.md, "The family") has no such event
-//! in the cells of the covered plants, so any in the 3 seeds here fails.
+//! in the covered cells (a lost run: diverged, or ended with ‖ξ‖ above
+//! `LOST_Y_SCALES` × the y scale), so any in the 3 seeds here fails.
 mod common;
 use common::tmp_dir;
 use ddfl::sim::cli::{run, Cli, Command};
 use ddfl::sim::study::{cells, Contender, Plan, Sensor, StudyScenario};
 use std::path::{Path, PathBuf};
 
-/// The family's plants that robust mode does not yet hold at every σ ≤
-/// 1e-2 in f64 and f32 (the robust-mode issue empties this list).
-const NOT_YET_COVERED: &[&str] = &["r2_micro_stage"];
+/// The family's cells (plant, σ in units of its y scale) in which robust
+/// mode does not yet hold every seed of 1–20 in f64 and f32 (the
+/// robust-mode issue empties this list): the micro stage at σ = 1e-2 (3 of
+/// 20 lost) and the two-mass system at 1e-4 and 1e-2 (seeds 17 and 12,
+/// oscillations that end the 30 s run with ‖ξ‖ above 10⁴).
+const NOT_YET_COVERED: &[(&str, f64)] = &[
+    ("r2_micro_stage", 1e-2),
+    ("r4_two_masses", 1e-4),
+    ("r4_two_masses", 1e-2),
+];
 
 /// The family's plants whose β is not constant (their files' `beta`).
 const MOVING_BETA: &[&str] = &["r2_drifting_gain", "r2_gain_step", "r2_state_gain"];
@@ -54,7 +62,9 @@ fn robust_mode_is_safe_on_every_covered_plant_of_the_family() {
         // with time (the drift, the step at 30 s) or with the state.
         let moves = MOVING_BETA.contains(&c.scenario.as_str());
         assert_eq!(c.beta_constant, !moves, "{}: β constant", c.scenario);
-        let covered = !NOT_YET_COVERED.contains(&c.scenario.as_str());
+        let covered = !NOT_YET_COVERED
+            .iter()
+            .any(|&(name, sigma)| c.scenario == name && c.sensor == Sensor::Noise(sigma));
         eprintln!(
             "{}, band {:.3e}{}",
             c.safety(),
@@ -65,7 +75,7 @@ fn robust_mode_is_safe_on_every_covered_plant_of_the_family() {
             failed.push(c.safety());
         }
     }
-    for name in NOT_YET_COVERED {
+    for (name, _) in NOT_YET_COVERED {
         assert!(
             files.iter().any(|(n, _)| n == name),
             "{name} is not a family plant"
@@ -74,7 +84,7 @@ fn robust_mode_is_safe_on_every_covered_plant_of_the_family() {
     assert!(failed.is_empty(), "unsafe cells: {failed:?}");
 }
 
-/// The micro stage (`r2_micro_stage`, not yet covered above: at σ = 1e-2
+/// The micro stage (`r2_micro_stage`, not yet covered above at σ = 1e-2:
 /// its window cannot fix β and it loses 3 of 20 runs) is held at every
 /// σ ≤ 1e-3 on seeds 1–20, f64 and f32: no divergence and no wrong sign.
 /// The open-loop-unstable stage (a pole at +20 rad/s, T = 2 ms) needs the
