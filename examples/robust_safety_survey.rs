@@ -1,7 +1,9 @@
 //! The noise study's safety cells (robust mode, cases 1 and 2, f64 and
 //! f32, σ = 0 to 1e-2 and the 12-bit ADC in f32) over more seeds than the
-//! study's 20: the seeds whose run diverged and those whose law ran with a
-//! wrong-sign β. README, "Measurement noise: robust mode".
+//! study's 20: the seeds whose run was lost (diverged, or ended with ‖ξ‖
+//! above `LOST_Y_SCALES` × the paper plant's y scale, 1, as `ddfl study`
+//! counts) and those whose law ran with a wrong-sign β. README,
+//! "Measurement noise: robust mode".
 //!
 //! `cargo run --release --example robust_safety_survey [-- --seeds N]`
 //! (seeds 1..=N, 100 by default).
@@ -32,7 +34,7 @@ fn main() {
                 let (mut diverged, mut wrong) = (Vec::new(), Vec::new());
                 for seed in 1..=seeds {
                     let m = run(case, who, sensor, seed);
-                    if m.diverged {
+                    if m.lost(1.0) {
                         diverged.push(seed);
                     }
                     if m.law_sign_wrong() {

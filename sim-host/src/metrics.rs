@@ -216,6 +216,13 @@ impl Metrics {
         self.beta_law.is_finite() && self.beta_law * self.beta_true <= 0.0
     }
 
+    /// The run is lost: it diverged (a state or u past the run's divergence
+    /// bound) or ended with ‖ξ‖ above [`LOST_Y_SCALES`] × `y_scale` (the
+    /// plant's y scale; a NaN final state counts as lost).
+    pub fn lost(&self, y_scale: f64) -> bool {
+        self.diverged || !(self.xi_norm_final <= LOST_Y_SCALES * y_scale)
+    }
+
     /// |β̂ − β|/|β| at the end of the run (β the plant's, at the final
     /// state; NaN without β̂ or β).
     pub fn beta_rel_error(&self) -> f64 {
@@ -231,6 +238,16 @@ impl Metrics {
         sink.finish(trace.diverged_at.is_some())
     }
 }
+
+/// A run that ends with ‖ξ‖ above this many y scales (a study's
+/// `[study] y_scale`) counts as lost although it has not reached the
+/// divergence bound (an absolute 1e6 by default): it has left the plant's
+/// scale ([`Metrics::lost`]). Far above what a held run ends at: ‖ξ‖ mixes
+/// y with its derivatives (up to ω_c^{ρ−1}·y), and the largest final ‖ξ‖
+/// of a held run in the family study is about 8e2 × the y scale (ADRC at
+/// ω_o = 50 on the two-mass system at σ = 1e-2), where the lost ones end
+/// at 5e4–2e5 (docs/family.md).
+pub const LOST_Y_SCALES: f64 = 1e4;
 
 /// The window of [`Metrics::xi_window_max_median_last_half`] (s).
 pub const XI_WINDOW: f64 = 60.0;

@@ -528,20 +528,7 @@ pub fn percentile(mut v: Vec<f64>, p: f64) -> f64 {
     v[i]
 }
 
-/// A run that ends with ‖ξ‖ above this many y scales (`[study] y_scale`)
-/// counts as lost although it has not reached the divergence bound (an
-/// absolute 1e6 by default): it has left the plant's scale. Far above what a
-/// held run ends at: ‖ξ‖ mixes y with its derivatives (up to ω_c^{ρ−1}·y),
-/// and the largest final ‖ξ‖ of a held run in the family study is about
-/// 8e2 × the y scale (ADRC at ω_o = 50 on the two-mass system at
-/// σ = 1e-2), where the lost ones end at 5e4–2e5 (docs/family.md).
-pub const LOST_Y_SCALES: f64 = 1e4;
-
-/// The run diverged or ended outside [`LOST_Y_SCALES`] (a NaN final state
-/// counts as lost).
-fn lost(m: &Metrics, y_scale: f64) -> bool {
-    m.diverged || !(m.xi_norm_final <= LOST_Y_SCALES * y_scale)
-}
+pub use crate::metrics::LOST_Y_SCALES;
 
 /// The cell of the rows `runs` (one contender, one sensor, one scenario).
 pub fn cell(runs: &[&Row]) -> Cell {
@@ -568,7 +555,7 @@ pub fn cell(runs: &[&Row]) -> Cell {
         sigma: first.sigma,
         y_scale: first.y_scale,
         seeds: runs.len() as u64,
-        diverged: ms.iter().filter(|m| lost(m, first.y_scale)).count(),
+        diverged: ms.iter().filter(|m| m.lost(first.y_scale)).count(),
         wrong_sign: ms.iter().filter(|m| m.law_sign_wrong()).count(),
         refused: ms.iter().filter(|m| m.refused || m.beta_from_prior).count(),
         band: state(|m| m.xi_norm_max_last_third),
