@@ -244,9 +244,10 @@ impl Metrics {
 /// divergence bound (an absolute 1e6 by default): it has left the plant's
 /// scale ([`Metrics::lost`]). Far above what a held run ends at: ‖ξ‖ mixes
 /// y with its derivatives (up to ω_c^{ρ−1}·y), and the largest final ‖ξ‖
-/// of a held run in the family study is about 8e2 × the y scale (ADRC at
-/// ω_o = 50 on the two-mass system at σ = 1e-2), where the lost ones end
-/// at 5e4–2e5 (docs/family.md).
+/// of a held robust-mode or ADRC run in the family study is about 7e2 ×
+/// the y scale (ADRC at ω_o = 50 on the two-mass system at σ = 1e-2),
+/// where robust mode's lost ones end at 5e4–2e5 (paper mode's runs end up
+/// to 8.5e3 and still count as held; docs/family.md, "in one line").
 pub const LOST_Y_SCALES: f64 = 1e4;
 
 /// The window of [`Metrics::xi_window_max_median_last_half`] (s).
