@@ -48,7 +48,7 @@ fn main() {
                         s.controller.settings.beta_min = lo;
                         s.controller.settings.beta_max = Some(hi);
                         let m = s.run_ddfl().expect("valid scenario").metrics;
-                        (m.lost(1.0), (m.beta_hat - 2.0).abs() / 2.0)
+                        (m.lost(s.study.y_scale), (m.beta_hat - 2.0).abs() / 2.0)
                     })
                     .collect();
                 let diverged = runs.iter().filter(|r| r.0).count();

@@ -1,7 +1,7 @@
 //! The noise study's safety cells (robust mode, cases 1 and 2, f64 and
 //! f32, σ = 0 to 1e-2 and the 12-bit ADC in f32) over more seeds than the
 //! study's 20: the seeds whose run was lost (diverged, or ended with ‖ξ‖
-//! above `LOST_Y_SCALES` × the paper plant's y scale, 1, as `ddfl study`
+//! above `LOST_Y_SCALES` × the scenario's y scale, as `ddfl study`
 //! counts) and those whose law ran with a wrong-sign β. README,
 //! "Measurement noise: robust mode".
 //!
@@ -25,6 +25,7 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|");
     for case in [1u8, 2] {
+        let y_scale = ddfl::sim::noise_study::case(case).scenario.study.y_scale;
         for who in [Contender::Robust, Contender::RobustF32] {
             let mut sensors: Vec<Sensor> = SIGMAS.iter().map(|s| Sensor::Noise(*s)).collect();
             if who == Contender::RobustF32 {
@@ -34,7 +35,7 @@ fn main() {
                 let (mut diverged, mut wrong) = (Vec::new(), Vec::new());
                 for seed in 1..=seeds {
                     let m = run(case, who, sensor, seed);
-                    if m.lost(1.0) {
+                    if m.lost(y_scale) {
                         diverged.push(seed);
                     }
                     if m.law_sign_wrong() {

@@ -57,7 +57,7 @@ fn runs(sc: &StudyScenario, who: Contender, sigma: f64) -> Vec<Metrics> {
     (1..=5)
         .map(|seed| {
             let m = sc.run(who, Sensor::Noise(sigma), seed, None).unwrap();
-            assert!(!m.diverged, "{who:?} seed {seed}");
+            assert!(!m.lost(sc.scenario.study.y_scale), "{who:?} seed {seed}");
             m
         })
         .collect()

@@ -56,9 +56,6 @@ fn robust_mode_holds_the_rho_3_and_4_plants_of_the_family() {
             .sum()
     };
     assert_eq!(lost("r3_vdp"), 0, "r3_vdp: runs lost of 120");
-    assert!(
-        lost("r4_two_masses") <= 5,
-        "r4_two_masses: {} of 120 runs lost",
-        lost("r4_two_masses")
-    );
+    let r4 = lost("r4_two_masses");
+    assert!(r4 <= 5, "r4_two_masses: {r4} of 120 runs lost");
 }

@@ -50,7 +50,7 @@ fn over_an_hour_the_laws_beta_does_not_wander() {
             100.0 * m.beta_tracking_p98,
             100.0 * m.beta_rel_error(),
         );
-        if m.lost(1.0) || !(m.beta_tracking_p98 <= 0.10) || !(m.beta_rel_error() <= 0.06) {
+        if m.lost(r.y_scale) || !(m.beta_tracking_p98 <= 0.10) || !(m.beta_rel_error() <= 0.06) {
             failed.push(format!("{} seed {}", r.contender.label(), r.seed));
         }
     }

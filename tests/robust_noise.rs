@@ -138,7 +138,7 @@ fn robust_mode_is_safe_with_20_percent_of_samples_missed() {
                 let m0 = s.run_ddfl().expect("valid scenario").metrics;
                 let m1 = d.run_ddfl().expect("valid scenario").metrics;
                 assert!(
-                    !m0.lost(1.0) && !m1.lost(1.0),
+                    !m0.lost(s.study.y_scale) && !m1.lost(d.study.y_scale),
                     "{who:?} σ {sigma:e} seed {seed}"
                 );
                 nominal.push(m0.xi_norm_max_last_third);
@@ -204,7 +204,10 @@ fn an_outage_loses_no_run_that_paper_mode_keeps() {
                         start: 20.0,
                         duration,
                     }];
-                    s.run_ddfl().expect("valid scenario").metrics.lost(1.0)
+                    s.run_ddfl()
+                        .expect("valid scenario")
+                        .metrics
+                        .lost(s.study.y_scale)
                 };
                 if !run(Contender::Paper) {
                     assert!(

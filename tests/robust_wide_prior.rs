@@ -22,7 +22,10 @@ fn a_prior_reaching_25_times_beta_keeps_the_unstable_plant_at_high_noise() {
             let mut s = scenario(1, Contender::Robust, Sensor::Noise(1e-2), seed);
             s.controller.settings.beta_min = 0.5;
             s.controller.settings.beta_max = Some(50.0);
-            s.run_ddfl().expect("valid scenario").metrics.lost(1.0)
+            s.run_ddfl()
+                .expect("valid scenario")
+                .metrics
+                .lost(s.study.y_scale)
         })
         .collect();
     eprintln!("diverged: {lost:?}");

@@ -28,6 +28,7 @@
 
 use crate::baselines::{Adrc, Oracle};
 use crate::controllers::{robust_default_m, DdflSpec, Scalar};
+pub use crate::metrics::LOST_Y_SCALES;
 use crate::metrics::{median_nonfinite_as_inf, median_skipping_nonfinite, Metrics};
 use crate::sampled_loop::Quantization;
 use crate::scenario::Scenario;
@@ -527,8 +528,6 @@ pub fn percentile(mut v: Vec<f64>, p: f64) -> f64 {
     let i = ((v.len() as f64 - 1.0) * p).round() as usize;
     v[i]
 }
-
-pub use crate::metrics::LOST_Y_SCALES;
 
 /// The cell of the rows `runs` (one contender, one sensor, one scenario).
 pub fn cell(runs: &[&Row]) -> Cell {
